@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.22)
+project(scenelabel VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(SCENELABEL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SCENELABEL_BUILD_TESTS "Build the GoogleTest suites" ON)
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(embree 3 REQUIRED)
+find_package(Open3D REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libswscale)
+
+set(SCENELABEL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
+if(SCENELABEL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(SCENELABEL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# scenelabel_library(<layer> SOURCES ... DEPS ...): one CMake target per layer, scenelabel_<layer>.
+function(scenelabel_library layer)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  set(target scenelabel_${layer})
+  add_library(${target} STATIC ${ARG_SOURCES})
+  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(${target} PRIVATE ${SCENELABEL_WARNINGS})
+  target_link_libraries(${target} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+endfunction()
+
+# scenelabel_test(<name> SOURCES ... DEPS ...): a GoogleTest binary registered with ctest.
+function(scenelabel_test name)
+  if(NOT SCENELABEL_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_compile_options(${name} PRIVATE ${SCENELABEL_WARNINGS})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} scenelabel_testing GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT
+    "SCENELABEL_SOURCE_DIR=${PROJECT_SOURCE_DIR};SCENELABEL_BIN=${CMAKE_BINARY_DIR}/bin/scenelabel")
+endfunction()
+
+add_subdirectory(src/scenelabel)
+if(SCENELABEL_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+add_subdirectory(bench)

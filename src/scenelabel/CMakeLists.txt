@@ -1,0 +1,9 @@
+# Layers, each linking only the ones below it (see docs/architecture.md):
+# util -> geometry -> io -> render -> importers -> synth -> cli
+add_subdirectory(util)
+add_subdirectory(geometry)
+add_subdirectory(io)
+add_subdirectory(render)
+add_subdirectory(importers)
+add_subdirectory(synth)
+add_subdirectory(cli)

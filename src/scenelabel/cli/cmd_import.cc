@@ -1,0 +1,57 @@
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "scenelabel/cli/commands.h"
+#include "scenelabel/importers/importer.h"
+#include "scenelabel/util/log.h"
+
+namespace scenelabel::cli {
+
+void AddImportCommand(CLI::App& app) {
+  struct Args {
+    std::vector<std::string> captures;
+    std::string out;
+    ImportOptions options;
+    std::string intrinsics;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "import", "Import raw captures (Stray Scanner, TUM RGB-D, Open3D/Redwood, 7-Scenes) into "
+                "scene folders of a dataset");
+  cmd->add_option("captures", args->captures, "Capture folders")->required();
+  cmd->add_option("--out,-o", args->out, "Dataset folder (created if missing)")->required();
+  cmd->add_option("--format", args->options.format, "auto|stray|tum|redwood|7scenes")
+      ->capture_default_str();
+  cmd->add_option("--every", args->options.every, "Keep every N-th frame")->capture_default_str();
+  cmd->add_option("--confidence", args->options.confidence,
+                  "Stray: zero depth below this confidence (0, 1, 2)")
+      ->capture_default_str();
+  cmd->add_option("--width", args->options.width, "Resize colour to this width (with --height)");
+  cmd->add_option("--height", args->options.height, "Resize colour to this height");
+  cmd->add_option("--intrinsics", args->intrinsics,
+                  "Intrinsics file overriding the capture's (JSON, camera_matrix.csv or 3x3 text)");
+  cmd->add_option("--tum-preset", args->options.tum_preset, "TUM intrinsics preset: fr1|fr2|fr3");
+  cmd->add_option("--jpeg-quality", args->options.jpeg_quality, "JPEG quality of colour images")
+      ->capture_default_str();
+  cmd->add_option("--fps", args->options.fps,
+                  "Frame rate of old Stray odometry.csv files without timestamps")
+      ->capture_default_str();
+  cmd->add_flag("--no-poses", args->options.no_poses,
+                "Ignore the capture's poses (ground truth is still kept in ground_truth/)");
+  cmd->add_flag("--force", args->options.force, "Replace scenes that already exist");
+  cmd->callback([args]() {
+    args->options.intrinsics = args->intrinsics;
+    args->options.Validate();
+    for (const std::string& capture : args->captures) {
+      const ImportResult result = ImportCapture(capture, args->out, args->options);
+      if (result.skipped) continue;
+      LogInfo("imported " + capture + " (" + result.format + ") -> " + result.scene.string() +
+              ": " + std::to_string(result.num_frames) + " frames" +
+              (result.has_color ? "" : ", depth only") + " in " +
+              std::to_string(static_cast<int>(result.seconds + 0.5)) + " s");
+    }
+  });
+}
+
+}  // namespace scenelabel::cli

@@ -1,0 +1,43 @@
+// scenelabel: turns handheld RGB-D scans into labelled datasets. See README.md.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "scenelabel/cli/commands.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/log.h"
+#include "scenelabel/version.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"scenelabel: turn a handheld RGB-D scan into a labelled training dataset"};
+  app.set_version_flag("--version", std::string("scenelabel ") + scenelabel::kVersion);
+  app.require_subcommand(1);
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "Print only warnings and errors (no progress)");
+  app.parse_complete_callback([&quiet]() {
+    scenelabel::SetLogLevel(quiet ? scenelabel::LogLevel::kQuiet : scenelabel::LogLevel::kNormal);
+  });
+  scenelabel::cli::AddImportCommand(app);
+  scenelabel::cli::AddCheckCommand(app);
+  scenelabel::cli::AddSynthCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "scenelabel: error: %s (see --help)\n", e.what());
+    return 2;
+  } catch (const scenelabel::InputError& e) {
+    std::fprintf(stderr, "scenelabel: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "scenelabel: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

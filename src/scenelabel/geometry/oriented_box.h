@@ -1,0 +1,28 @@
+// An oriented 3D box: centre, rotation world_from_box and full extents along the box axes.
+#pragma once
+
+#include <array>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "scenelabel/geometry/rigid3d.h"
+
+namespace scenelabel {
+
+struct OrientedBox {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();  // world_from_box
+  Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();          // full extents, metres
+
+  Rigid3d WorldFromBox() const { return Rigid3d(rotation, center); }
+
+  // Corner i has box-frame coordinates (±dx/2, ±dy/2, ±dz/2) with the sign of axis a taken from
+  // bit a of i (bit set = +): corner 0 = (-,-,-), corner 7 = (+,+,+).
+  std::array<Eigen::Vector3d, 8> Corners() const;
+
+  bool Contains(const Eigen::Vector3d& point_in_world, double margin = 0.0) const;
+  double Volume() const { return dimensions.prod(); }
+};
+
+}  // namespace scenelabel

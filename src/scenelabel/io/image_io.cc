@@ -1,0 +1,209 @@
+#include "scenelabel/io/image_io.h"
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/text.h"
+
+namespace scenelabel {
+namespace fs = std::filesystem;
+namespace {
+
+std::vector<unsigned char> ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", fs::exists(path) ? "cannot be read" : "file not found");
+  return std::vector<unsigned char>((std::istreambuf_iterator<char>(in)),
+                                    std::istreambuf_iterator<char>());
+}
+
+cv::Mat Decode(const fs::path& path, int flags, const char* what) {
+  const std::vector<unsigned char> bytes = ReadBytes(path);
+  cv::Mat image;
+  if (!bytes.empty()) image = cv::imdecode(bytes, flags);
+  if (image.empty()) {
+    throw InputError(path.string(), "", std::string("expected ") + what +
+                                            ", got a file that does not decode (corrupt or empty)");
+  }
+  return image;
+}
+
+void CheckSize(const fs::path& path, const cv::Mat& image, int width, int height) {
+  if ((width > 0 && image.cols != width) || (height > 0 && image.rows != height)) {
+    throw InputError(path.string(), "",
+                     "expected a " + std::to_string(width) + "x" + std::to_string(height) +
+                         " image, got " + std::to_string(image.cols) + "x" +
+                         std::to_string(image.rows));
+  }
+}
+
+}  // namespace
+
+cv::Mat ReadDepthPng(const fs::path& path, int width, int height) {
+  cv::Mat depth = Decode(path, cv::IMREAD_UNCHANGED, "a 16-bit depth PNG");
+  if (depth.type() != CV_16UC1) {
+    throw InputError(path.string(), "",
+                     "expected a single-channel 16-bit depth image, got " +
+                         std::to_string(depth.channels()) + " channel(s) of " +
+                         std::to_string(8 * depth.elemSize1()) + " bits");
+  }
+  CheckSize(path, depth, width, height);
+  return depth;
+}
+
+cv::Mat ReadGrayPng(const fs::path& path, int width, int height) {
+  cv::Mat image = Decode(path, cv::IMREAD_UNCHANGED, "an 8-bit PNG");
+  if (image.type() != CV_8UC1) {
+    throw InputError(path.string(), "", "expected a single-channel 8-bit image");
+  }
+  CheckSize(path, image, width, height);
+  return image;
+}
+
+cv::Mat ReadColorImage(const fs::path& path, int width, int height) {
+  cv::Mat image = Decode(path, cv::IMREAD_COLOR, "a colour image");
+  CheckSize(path, image, width, height);
+  return image;
+}
+
+cv::Size ReadImageSize(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", fs::exists(path) ? "cannot be read" : "file not found");
+  unsigned char head[32] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof(head));
+  if (in.gcount() >= 24 && head[0] == 0x89 && head[1] == 'P' && head[2] == 'N' && head[3] == 'G') {
+    const int w = (head[16] << 24) | (head[17] << 16) | (head[18] << 8) | head[19];
+    const int h = (head[20] << 24) | (head[21] << 16) | (head[22] << 8) | head[23];
+    return {w, h};
+  }
+  if (in.gcount() >= 2 && head[0] == 0xFF && head[1] == 0xD8) {
+    // Walk JPEG markers to the first start-of-frame.
+    in.clear();
+    in.seekg(2);
+    while (in) {
+      unsigned char marker[4];
+      if (!in.read(reinterpret_cast<char*>(marker), 4)) break;
+      if (marker[0] != 0xFF) break;
+      const int length = (marker[2] << 8) | marker[3];
+      const unsigned char type = marker[1];
+      if ((type >= 0xC0 && type <= 0xCF) && type != 0xC4 && type != 0xC8 && type != 0xCC) {
+        unsigned char sof[5];
+        if (!in.read(reinterpret_cast<char*>(sof), 5)) break;
+        return {(sof[3] << 8) | sof[4], (sof[1] << 8) | sof[2]};
+      }
+      in.seekg(length - 2, std::ios::cur);
+    }
+  }
+  // Other formats: decode.
+  const cv::Mat image = Decode(path, cv::IMREAD_UNCHANGED, "an image");
+  return image.size();
+}
+
+std::vector<unsigned char> EncodeJpeg(const cv::Mat& bgr, int quality) {
+  std::vector<unsigned char> bytes;
+  SL_CHECK(cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, quality}));
+  return bytes;
+}
+
+void WriteBytes(const fs::path& path, const std::vector<unsigned char>& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  if (!out) throw InputError(path.string(), "", "cannot be written");
+}
+
+void WritePng(const fs::path& path, const cv::Mat& image) {
+  std::vector<unsigned char> bytes;
+  SL_CHECK(cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1}));
+  WriteBytes(path, bytes);
+}
+
+void WriteJpeg(const fs::path& path, const cv::Mat& bgr, int quality) {
+  WriteBytes(path, EncodeJpeg(bgr, quality));
+}
+
+cv::Mat ReadNpyDepth(const fs::path& path) {
+  const std::vector<unsigned char> bytes = ReadBytes(path);
+  const std::string p = path.string();
+  if (bytes.size() < 10 || std::string(bytes.begin() + 1, bytes.begin() + 6) != "NUMPY") {
+    throw InputError(p, "", "expected a .npy file (magic '\\x93NUMPY')");
+  }
+  const int major = bytes[6];
+  size_t header_len = 0;
+  size_t offset = 0;
+  if (major == 1) {
+    header_len = bytes[8] | (bytes[9] << 8);
+    offset = 10;
+  } else {
+    if (bytes.size() < 12) throw InputError(p, "", "expected a .npy header, file is truncated");
+    header_len = bytes[8] | (bytes[9] << 8) | (bytes[10] << 16) | (static_cast<size_t>(bytes[11]) << 24);
+    offset = 12;
+  }
+  if (offset + header_len > bytes.size()) throw InputError(p, "", "truncated .npy header");
+  const std::string header(bytes.begin() + offset, bytes.begin() + offset + header_len);
+  const size_t data_start = offset + header_len;
+  auto value_of = [&](const std::string& key) {
+    const size_t k = header.find("'" + key + "'");
+    if (k == std::string::npos) throw InputError(p, "header", "missing '" + key + "'");
+    const size_t colon = header.find(':', k);
+    return header.substr(colon + 1);
+  };
+  const std::string descr_text = value_of("descr");
+  const size_t q1 = descr_text.find('\'');
+  const size_t q2 = descr_text.find('\'', q1 + 1);
+  const std::string descr = descr_text.substr(q1 + 1, q2 - q1 - 1);
+  if (Trim(value_of("fortran_order")).substr(0, 4) != "Fals") {
+    throw InputError(p, "header", "expected C order (fortran_order False)");
+  }
+  const std::string shape_text = value_of("shape");
+  const size_t open = shape_text.find('(');
+  const size_t close = shape_text.find(')');
+  const std::vector<std::string> dims = SplitFields(shape_text.substr(open + 1, close - open - 1), ',');
+  std::vector<long long> shape;
+  for (const std::string& d : dims) {
+    if (d.empty()) continue;
+    const auto v = ParseInt(d);
+    if (!v || *v <= 0) throw InputError(p, "header", "bad shape '" + shape_text + "'");
+    shape.push_back(*v);
+  }
+  if (shape.size() != 2) throw InputError(p, "header", "expected a 2D depth array");
+  const int rows = static_cast<int>(shape[0]);
+  const int cols = static_cast<int>(shape[1]);
+  size_t elem = 0;
+  if (descr == "<f4") elem = 4;
+  else if (descr == "<f8") elem = 8;
+  else if (descr == "<u2") elem = 2;
+  else throw InputError(p, "header", "expected dtype <f4, <f8 or <u2, got " + descr);
+  if (data_start + elem * rows * cols > bytes.size()) {
+    throw InputError(p, "", "expected " + std::to_string(rows * cols) + " values, file is truncated");
+  }
+  cv::Mat depth_mm(rows, cols, CV_16UC1);
+  const unsigned char* data = bytes.data() + data_start;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const size_t i = static_cast<size_t>(r) * cols + c;
+      double mm = 0;
+      if (elem == 2) {
+        uint16_t v;
+        std::memcpy(&v, data + 2 * i, 2);
+        mm = v;
+      } else if (elem == 4) {
+        float v;
+        std::memcpy(&v, data + 4 * i, 4);
+        mm = 1000.0 * v;
+      } else {
+        double v;
+        std::memcpy(&v, data + 8 * i, 8);
+        mm = 1000.0 * v;
+      }
+      depth_mm.at<uint16_t>(r, c) =
+          std::isfinite(mm) && mm > 0 && mm < 65535 ? static_cast<uint16_t>(std::lround(mm)) : 0;
+    }
+  }
+  return depth_mm;
+}
+
+}  // namespace scenelabel

@@ -1,0 +1,220 @@
+#include "scenelabel/synth/synth.h"
+
+#include <chrono>
+#include <cmath>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "scenelabel/io/annotations.h"
+#include "scenelabel/io/image_io.h"
+#include "scenelabel/io/json_util.h"
+#include "scenelabel/io/ply_io.h"
+#include "scenelabel/io/poses.h"
+#include "scenelabel/io/stray_capture.h"
+#include "scenelabel/io/video.h"
+#include "scenelabel/synth/shapes.h"
+#include "scenelabel/synth/synth_render.h"
+#include "scenelabel/synth/synth_scene.h"
+#include "scenelabel/synth/synth_trajectory.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/fs.h"
+#include "scenelabel/util/progress.h"
+#include "scenelabel/util/text.h"
+
+namespace scenelabel {
+namespace fs = std::filesystem;
+namespace {
+
+// ARKit's world: origin at the first camera, +y up, -z along the first camera's heading.
+Rigid3d ArkitFromFloor(const Rigid3d& floor_from_first_camera) {
+  Eigen::Vector3d forward = floor_from_first_camera.rotation * Eigen::Vector3d::UnitZ();
+  forward.y() = 0;
+  forward.normalize();
+  Eigen::Matrix3d floor_from_arkit;
+  floor_from_arkit.col(1) = Eigen::Vector3d::UnitY();
+  floor_from_arkit.col(2) = -forward;
+  floor_from_arkit.col(0) = floor_from_arkit.col(1).cross(floor_from_arkit.col(2));
+  const Rigid3d f(Eigen::Quaterniond(floor_from_arkit), floor_from_first_camera.translation);
+  return f.Inverse();
+}
+
+OrientedBox TransformBox(const Rigid3d& target_from_source, const OrientedBox& box) {
+  OrientedBox out = box;
+  out.center = target_from_source * box.center;
+  out.rotation = target_from_source.rotation * box.rotation;
+  return out;
+}
+
+// The user's loose box: larger than the object by a few centimetres, a little off in position and
+// yaw, its bottom face on the floor.
+OrientedBox LooseBox(const OrientedBox& truth, std::mt19937_64& rng, double noise) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  OrientedBox box = truth;
+  for (int k = 0; k < 3; ++k) {
+    box.dimensions[k] = truth.dimensions[k] * 1.08 + 0.04 + noise * 0.02 * u(rng);
+  }
+  const double yaw = noise * 3.0 * M_PI / 180.0 * u(rng);
+  box.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY())) * truth.rotation;
+  box.center.x() += noise * 0.012 * u(rng);
+  box.center.z() += noise * 0.012 * u(rng);
+  const double floor_y = truth.center.y() - truth.dimensions.y() / 2;
+  box.center.y() = floor_y + box.dimensions.y() / 2 - 0.01;  // pushed slightly into the floor
+  return box;
+}
+
+PinholeCamera ColorCamera(const SynthOptions& o) {
+  PinholeCamera c;
+  c.width = o.color_width;
+  c.height = o.color_height;
+  c.fx = c.fy = 0.74 * o.color_width;  // ~69° horizontal field of view, like an iPhone
+  c.cx = 0.5 * (o.color_width - 1) + 0.004 * o.color_width;
+  c.cy = 0.5 * (o.color_height - 1) - 0.003 * o.color_height;
+  return c;
+}
+
+double Rmse(const std::vector<Rigid3d>& a, const std::vector<Rigid3d>& b) {
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += (a[i].translation - b[i].translation).squaredNorm();
+  return a.empty() ? 0.0 : std::sqrt(sum / a.size());
+}
+
+void WriteTruthFiles(const fs::path& root, const SynthWorld& world, const Rigid3d& arkit_from_floor,
+                     const SynthOptions& options) {
+  Annotations truth, loose;
+  DatasetMetadata metadata;
+  std::mt19937_64 rng(options.seed * 31337 + 5);
+  for (const SynthObject& object : world.objects) {
+    BoxAnnotation box;
+    box.class_id = object.class_id;
+    box.box = TransformBox(arkit_from_floor, object.true_box);
+    truth.boxes.push_back(box);
+    box.box = TransformBox(arkit_from_floor, LooseBox(object.true_box, rng, std::max(options.noise, 0.3)));
+    loose.boxes.push_back(box);
+  }
+  for (size_t id = 0; id < SynthClassNames().size(); ++id) {
+    ClassInfo info;
+    info.class_id = static_cast<int>(id);
+    info.name = SynthClassNames()[id];
+    for (const SynthObject& object : world.objects) {
+      if (object.class_id == info.class_id) info.size = object.true_box.dimensions * 1.1;
+    }
+    metadata.classes.push_back(info);
+  }
+  WriteAnnotations(root / "annotations.json", loose);
+  WriteMetadata(root / "metadata.json", metadata);
+  WriteJsonFile(root / "ground_truth" / "boxes.json", AnnotationsToJson(truth));
+  Mesh scene;
+  for (const SynthSurface& s : world.surfaces) {
+    Mesh m = s.mesh;
+    TransformMesh(arkit_from_floor, &m);
+    m.colors.assign(m.vertices.size(), s.material.base_color);
+    scene.Append(m);
+  }
+  WriteMesh(root / "ground_truth" / "scene.ply", scene);
+}
+
+}  // namespace
+
+void SynthOptions::Validate() const {
+  auto fail = [](const char* option, const std::string& expected) {
+    throw InputError("", option, "expected " + expected);
+  };
+  if (frames < 2 || frames > 100000) fail("--frames", "2..100000 frames");
+  if (objects < 1 || objects > 12) fail("--objects", "1..12 objects");
+  if (!(noise >= 0 && noise <= 10)) fail("--noise", "a factor in 0..10");
+  if (color_width < 16 || color_height < 16 || color_width % 2 || color_height % 2) {
+    fail("--width/--height", "even colour sizes of at least 16");
+  }
+  if (depth_width < 8 || depth_height < 8) fail("--depth-width/--depth-height", "at least 8");
+  if (!(fps > 0 && fps <= 240)) fail("--fps", "a frame rate in (0, 240]");
+  if (!(path_length_m > 0.1 && path_length_m < 100)) fail("--path-length", "0.1..100 m");
+}
+
+SynthResult WriteSynthCapture(const fs::path& out, const SynthOptions& options) {
+  options.Validate();
+  const auto start = std::chrono::steady_clock::now();
+  StagedDir staged(out, options.force);
+  const fs::path root = staged.path();
+  CreateDirectories(root / "depth");
+  CreateDirectories(root / "confidence");
+  CreateDirectories(root / "ground_truth" / "instance");
+
+  SynthWorldOptions world_options;
+  world_options.seed = options.seed;
+  world_options.num_objects = options.objects;
+  const SynthWorld world = BuildSynthWorld(world_options);
+  TrajectoryOptions trajectory_options;
+  trajectory_options.seed = options.seed;
+  trajectory_options.frames = options.frames;
+  trajectory_options.fps = options.fps;
+  trajectory_options.path_length_m = options.path_length_m;
+  const std::vector<Rigid3d> floor_from_camera = MakeHandheldTrajectory(trajectory_options);
+  const Rigid3d arkit_from_floor = ArkitFromFloor(floor_from_camera.front());
+
+  std::vector<Rigid3d> truth;
+  for (const Rigid3d& p : floor_from_camera) truth.push_back(arkit_from_floor * p);
+  DriftOptions drift;
+  drift.seed = options.seed;
+  drift.scale_error *= options.noise;
+  drift.yaw_drift_deg_per_m *= options.noise;
+  drift.position_noise_m *= options.noise;
+  const std::vector<Rigid3d> odometry = AddVioDrift(truth, drift);
+
+  const PinholeCamera color_camera = ColorCamera(options);
+  const PinholeCamera depth_camera = color_camera.Scaled(options.depth_width, options.depth_height);
+  std::vector<FrameRecord> true_records, odometry_records;
+  for (int i = 0; i < options.frames; ++i) {
+    const double t = i / options.fps;
+    true_records.push_back({t, i, truth[i]});
+    odometry_records.push_back({t, i, odometry[i]});
+  }
+  WriteStrayOdometry(root / "odometry.csv", odometry_records);
+  WriteFramesCsv(root / "ground_truth" / "frames.csv", true_records);
+  WriteCameraMatrixCsv(root / "camera_matrix.csv", color_camera.K());
+  WriteImuCsv(root / "imu.csv", SimulateImu(truth, options.fps));
+  WriteTruthFiles(root, world, arkit_from_floor, options);
+
+  const SynthRenderer renderer(world);
+  VideoWriter::Options video_options;
+  video_options.fps = options.fps;
+  video_options.crf = options.crf;
+  VideoWriter video(root / "rgb.mp4", options.color_width, options.color_height, video_options);
+  Progress progress("synth", options.frames);
+  cv::Mat bgr, instance, depth, confidence;
+  for (int i = 0; i < options.frames; ++i) {
+    const std::string stem = FrameStem(i);
+    renderer.RenderColor(color_camera, floor_from_camera[i], &bgr, &instance);
+    renderer.RenderDepth(depth_camera, floor_from_camera[i], options.noise,
+                         options.seed * 1000003 + i, &depth, &confidence);
+    video.Write(bgr);
+    WritePng(root / "depth" / (stem + ".png"), depth);
+    WritePng(root / "confidence" / (stem + ".png"), confidence);
+    WritePng(root / "ground_truth" / "instance" / (stem + ".png"), instance);
+    progress.Advance();
+  }
+  video.Close();
+  progress.Finish();
+
+  SynthResult result;
+  result.odometry_ate_m = Rmse(odometry, truth);
+  for (size_t i = 1; i < truth.size(); ++i) {
+    result.path_length_m += (truth[i].translation - truth[i - 1].translation).norm();
+  }
+  nlohmann::json info = {{"seed", options.seed},
+                         {"frames", options.frames},
+                         {"objects", options.objects},
+                         {"noise", options.noise},
+                         {"fps", options.fps},
+                         {"color_size", {options.color_width, options.color_height}},
+                         {"depth_size", {options.depth_width, options.depth_height}},
+                         {"path_length_m", result.path_length_m},
+                         {"odometry_ate_m", result.odometry_ate_m},
+                         {"classes", SynthClassNames()}};
+  WriteJsonFile(root / "ground_truth" / "synth.json", info);
+  staged.Commit();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace scenelabel

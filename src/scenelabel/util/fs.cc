@@ -1,0 +1,120 @@
+#include "scenelabel/util/fs.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <random>
+
+#include "scenelabel/util/error.h"
+
+namespace fs = std::filesystem;
+
+namespace scenelabel {
+namespace {
+
+std::string UniqueSuffix() {
+  static thread_local std::mt19937_64 rng(std::random_device{}() ^
+                                          static_cast<unsigned>(::getpid()));
+  return std::to_string(::getpid()) + "-" + std::to_string(rng() % 1000000000ULL);
+}
+
+void WriteAll(int fd, const std::string& content, const fs::path& path) {
+  size_t written = 0;
+  while (written < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(path.string(), "", std::string("write failed: ") + std::strerror(errno));
+    }
+    written += static_cast<size_t>(n);
+  }
+}
+
+}  // namespace
+
+void WriteFileAtomic(const fs::path& path, const std::string& content, bool keep_backup) {
+  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  const fs::path temp = folder / ("." + path.filename().string() + ".tmp-" + UniqueSuffix());
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw InputError(path.string(), "", std::string("cannot be written: ") + std::strerror(errno));
+  }
+  try {
+    WriteAll(fd, content, path);
+    if (::fsync(fd) != 0) {
+      throw InputError(path.string(), "", std::string("fsync failed: ") + std::strerror(errno));
+    }
+  } catch (...) {
+    ::close(fd);
+    ::unlink(temp.c_str());
+    throw;
+  }
+  ::close(fd);
+  std::error_code ec;
+  if (keep_backup && fs::exists(path)) {
+    fs::copy_file(path, fs::path(path.string() + ".bak"), fs::copy_options::overwrite_existing,
+                  ec);
+    if (ec) {
+      ::unlink(temp.c_str());
+      throw InputError(path.string() + ".bak", "", "cannot keep the previous version: " +
+                                                       ec.message());
+    }
+  }
+  fs::rename(temp, path, ec);
+  if (ec) {
+    ::unlink(temp.c_str());
+    throw InputError(path.string(), "", "cannot be replaced: " + ec.message());
+  }
+  const int dir_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
+}
+
+StagedDir::StagedDir(fs::path target, bool overwrite)
+    : target_(std::move(target)), overwrite_(overwrite) {
+  if (fs::exists(target_) && !overwrite_) {
+    throw InputError(target_.string(), "", "already exists (use --force to replace it)");
+  }
+  const fs::path parent = target_.has_parent_path() ? target_.parent_path() : fs::path(".");
+  CreateDirectories(parent);
+  staging_ = parent / ("." + target_.filename().string() + ".partial-" + UniqueSuffix());
+  CreateDirectories(staging_);
+}
+
+StagedDir::~StagedDir() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove_all(staging_, ec);
+  }
+}
+
+void StagedDir::Commit() {
+  SL_CHECK(!committed_);
+  std::error_code ec;
+  fs::path old;
+  if (fs::exists(target_)) {
+    SL_CHECK(overwrite_);
+    old = target_.parent_path() / ("." + target_.filename().string() + ".old-" + UniqueSuffix());
+    fs::rename(target_, old, ec);
+    if (ec) throw InputError(target_.string(), "", "cannot be replaced: " + ec.message());
+  }
+  fs::rename(staging_, target_, ec);
+  if (ec) {
+    if (!old.empty()) fs::rename(old, target_, ec);
+    throw InputError(target_.string(), "", "cannot be created: " + ec.message());
+  }
+  committed_ = true;
+  if (!old.empty()) fs::remove_all(old, ec);
+}
+
+void CreateDirectories(const fs::path& path) {
+  std::error_code ec;
+  fs::create_directories(path, ec);
+  if (ec) throw InputError(path.string(), "", "cannot create folder: " + ec.message());
+}
+
+}  // namespace scenelabel

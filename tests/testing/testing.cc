@@ -1,0 +1,82 @@
+#include "testing/testing.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+namespace scenelabel::testing {
+namespace fs = std::filesystem;
+
+TempDir::TempDir() {
+  std::random_device rd;
+  path_ = fs::temp_directory_path() /
+          ("scenelabel-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
+  fs::create_directories(path_);
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+}
+
+fs::path SourceDir() {
+  const char* dir = std::getenv("SCENELABEL_SOURCE_DIR");
+  return dir != nullptr ? fs::path(dir) : fs::current_path();
+}
+
+fs::path TestDataDir() { return SourceDir() / "tests" / "data"; }
+
+fs::path SharedRealDataDir() {
+  const fs::path dir = SourceDir().parent_path() / "shared" / "data" / "real";
+  return fs::is_directory(dir) ? dir : fs::path();
+}
+
+namespace {
+std::string Quote(const std::string& arg) {
+  std::string out = "'";
+  for (char c : arg) {
+    if (c == '\'') out += "'\\''";
+    else out += c;
+  }
+  return out + "'";
+}
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+}  // namespace
+
+CliResult RunCli(const std::vector<std::string>& args) {
+  const char* bin = std::getenv("SCENELABEL_BIN");
+  std::string command = Quote(bin != nullptr ? bin : "scenelabel");
+  for (const std::string& a : args) command += " " + Quote(a);
+  TempDir capture;
+  command += " >" + Quote((capture / "out").string()) + " 2>" + Quote((capture / "err").string()) +
+             " </dev/null";
+  const int status = std::system(command.c_str());
+  CliResult result;
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  result.out = Slurp(capture / "out");
+  result.err = Slurp(capture / "err");
+  return result;
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  if (path.has_parent_path()) fs::create_directories(path.parent_path());
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+void CopyTree(const fs::path& from, const fs::path& to) {
+  fs::create_directories(to);
+  fs::copy(from, to, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+}
+
+}  // namespace scenelabel::testing

@@ -1,0 +1,56 @@
+// Test helpers: temporary folders, fixture paths, running the CLI binary.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace scenelabel::testing {
+
+// A fresh folder under the system temp dir, removed with everything in it on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// The repository root (from SCENELABEL_SOURCE_DIR, set by CMake).
+std::filesystem::path SourceDir();
+// tests/data in the repository.
+std::filesystem::path TestDataDir();
+// ../shared/data/real next to the repository; empty when absent.
+std::filesystem::path SharedRealDataDir();
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+// Runs build/bin/scenelabel with the arguments (each shell-quoted).
+CliResult RunCli(const std::vector<std::string>& args);
+
+// Writes text to a file (creating parent folders).
+void WriteText(const std::filesystem::path& path, const std::string& text);
+// Copies a folder recursively.
+void CopyTree(const std::filesystem::path& from, const std::filesystem::path& to);
+
+}  // namespace scenelabel::testing
+
+// Skips the test with a clear message when ../shared/data is not there.
+#define SL_REQUIRE_SHARED_DATA(subdir)                                                     \
+  do {                                                                                     \
+    if (::scenelabel::testing::SharedRealDataDir().empty() ||                              \
+        !std::filesystem::exists(::scenelabel::testing::SharedRealDataDir() / (subdir))) { \
+      GTEST_SKIP() << "../shared/data/real/" << (subdir)                                   \
+                   << " is not present; this test needs the shared real-data excerpts";    \
+    }                                                                                      \
+  } while (0)
