@@ -55,9 +55,7 @@ function(scenelabel_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_compile_options(${name} PRIVATE ${SCENELABEL_WARNINGS})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} scenelabel_testing GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT
-    "SCENELABEL_SOURCE_DIR=${PROJECT_SOURCE_DIR};SCENELABEL_BIN=${CMAKE_BINARY_DIR}/bin/scenelabel")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 add_subdirectory(src/scenelabel)

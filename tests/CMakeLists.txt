@@ -1,3 +1,10 @@
 add_library(scenelabel_testing STATIC testing/testing.cc)
 target_include_directories(scenelabel_testing PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(scenelabel_testing PUBLIC GTest::gtest scenelabel_util)
+# Where the sources and the CLI binary are; the environment variables of the same names override.
+target_compile_definitions(scenelabel_testing PRIVATE
+  SCENELABEL_DEFAULT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SCENELABEL_DEFAULT_BIN="${CMAKE_BINARY_DIR}/bin/scenelabel")
+
+scenelabel_test(import_e2e_test SOURCES e2e/import_e2e_test.cc e2e/real_data_e2e_test.cc
+  DEPS scenelabel_io)

@@ -26,7 +26,7 @@ TempDir::~TempDir() {
 
 fs::path SourceDir() {
   const char* dir = std::getenv("SCENELABEL_SOURCE_DIR");
-  return dir != nullptr ? fs::path(dir) : fs::current_path();
+  return dir != nullptr ? fs::path(dir) : fs::path(SCENELABEL_DEFAULT_SOURCE_DIR);
 }
 
 fs::path TestDataDir() { return SourceDir() / "tests" / "data"; }
@@ -55,7 +55,7 @@ std::string Slurp(const fs::path& path) {
 
 CliResult RunCli(const std::vector<std::string>& args) {
   const char* bin = std::getenv("SCENELABEL_BIN");
-  std::string command = Quote(bin != nullptr ? bin : "scenelabel");
+  std::string command = Quote(bin != nullptr ? bin : SCENELABEL_DEFAULT_BIN);
   for (const std::string& a : args) command += " " + Quote(a);
   TempDir capture;
   command += " >" + Quote((capture / "out").string()) + " 2>" + Quote((capture / "err").string()) +

@@ -23,7 +23,7 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-// The repository root (from SCENELABEL_SOURCE_DIR, set by CMake).
+// The repository root (SCENELABEL_SOURCE_DIR, else the one CMake configured).
 std::filesystem::path SourceDir();
 // tests/data in the repository.
 std::filesystem::path TestDataDir();

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   CLI::App app{"scenelabel: turn a handheld RGB-D scan into a labelled training dataset"};
   app.set_version_flag("--version", std::string("scenelabel ") + scenelabel::kVersion);
   app.require_subcommand(1);
+  app.fallthrough();  // global flags such as -q may follow the subcommand
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "Print only warnings and errors (no progress)");
   app.parse_complete_callback([&quiet]() {

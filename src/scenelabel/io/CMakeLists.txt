@@ -3,3 +3,5 @@ scenelabel_library(io
           video.cc stray_capture.cc scene_layout.cc scene_check.cc
   DEPS scenelabel_geometry nlohmann_json::nlohmann_json opencv_core
   PRIVATE_DEPS opencv_imgcodecs Open3D::Open3D PkgConfig::FFMPEG)
+scenelabel_test(io_test SOURCES io_formats_test.cc io_media_test.cc
+  DEPS scenelabel_io opencv_imgcodecs)

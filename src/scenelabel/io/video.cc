@@ -199,8 +199,11 @@ VideoWriter::VideoWriter(const fs::path& path, int width, int height, const Opti
     : impl_(std::make_unique<Impl>()) {
   QuietFfmpeg();
   impl_->path = path.string();
-  const AVCodec* encoder = avcodec_find_encoder_by_name("libx265");
-  if (encoder == nullptr) throw InputError(impl_->path, "", "FFmpeg has no libx265 encoder");
+  const AVCodec* encoder = avcodec_find_encoder_by_name(options.encoder.c_str());
+  if (encoder == nullptr) {
+    throw InputError(impl_->path, "", "FFmpeg has no " + options.encoder + " encoder");
+  }
+  const bool x265 = options.encoder == "libx265";
   int rc = avformat_alloc_output_context2(&impl_->format, nullptr, "mp4", impl_->path.c_str());
   if (rc < 0) throw InputError(impl_->path, "", "cannot create MP4: " + AvError(rc));
   impl_->stream = avformat_new_stream(impl_->format, nullptr);
@@ -214,13 +217,15 @@ VideoWriter::VideoWriter(const fs::path& path, int width, int height, const Opti
   if (impl_->format->oformat->flags & AVFMT_GLOBALHEADER) {
     impl_->codec->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
   }
-  av_opt_set(impl_->codec->priv_data, "preset", options.preset.c_str(), 0);
-  av_opt_set(impl_->codec->priv_data, "crf", std::to_string(options.crf).c_str(), 0);
-  av_opt_set(impl_->codec->priv_data, "x265-params", "log-level=error", 0);
+  if (x265) {
+    av_opt_set(impl_->codec->priv_data, "preset", options.preset.c_str(), 0);
+    av_opt_set(impl_->codec->priv_data, "crf", std::to_string(options.crf).c_str(), 0);
+    av_opt_set(impl_->codec->priv_data, "x265-params", "log-level=error", 0);
+  }
   rc = avcodec_open2(impl_->codec, encoder, nullptr);
   if (rc < 0) throw InputError(impl_->path, "", "cannot open the HEVC encoder: " + AvError(rc));
   avcodec_parameters_from_context(impl_->stream->codecpar, impl_->codec);
-  impl_->stream->codecpar->codec_tag = MKTAG('h', 'v', 'c', '1');  // as iPhones write it
+  if (x265) impl_->stream->codecpar->codec_tag = MKTAG('h', 'v', 'c', '1');  // as iPhones write it
   impl_->stream->time_base = impl_->codec->time_base;
   impl_->stream->avg_frame_rate = impl_->codec->framerate;
   rc = avio_open(&impl_->format->pb, impl_->path.c_str(), AVIO_FLAG_WRITE);

@@ -44,13 +44,14 @@ class VideoReader {
   std::unique_ptr<Impl> impl_;
 };
 
-// HEVC (libx265) MP4 writer, used by `synth` to produce Stray-like captures.
+// MP4 writer, HEVC (libx265) by default, used by `synth` to produce Stray-like captures.
 class VideoWriter {
  public:
   struct Options {
     double fps = 30.0;
     int crf = 23;                         // x265 constant rate factor (lower = better quality)
     std::string preset = "ultrafast";     // x265 preset
+    std::string encoder = "libx265";      // FFmpeg encoder name (tests use others)
   };
   VideoWriter(const std::filesystem::path& path, int width, int height, const Options& options);
   ~VideoWriter();

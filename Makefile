@@ -1,0 +1,43 @@
+# scenelabel: the two set-up commands are `make demo` and `make test`.
+BUILD ?= build
+ASAN_BUILD ?= build-asan
+JOBS ?= $(shell nproc)
+DEMO ?= demo-out
+SCENELABEL = $(BUILD)/bin/scenelabel
+
+.PHONY: all deps build test demo bench format lint sanitize-test clean
+
+all: build
+
+deps:
+	@bash scripts/install-deps.sh
+
+$(BUILD)/build.ninja:
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release
+
+build: deps $(BUILD)/build.ninja
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+demo: build
+	@bash scripts/demo.sh $(SCENELABEL) $(DEMO)
+
+bench: build
+	@bash bench/run.sh $(SCENELABEL)
+
+format:
+	clang-format -i $$(git ls-files '*.cc' '*.h')
+
+lint: build
+	clang-tidy -p $(BUILD) --quiet $$(git ls-files 'src/*.cc') 2>/dev/null
+
+sanitize-test: deps
+	cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSCENELABEL_SANITIZE=ON
+	cmake --build $(ASAN_BUILD) -j $(JOBS)
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=0:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+		ctest --output-on-failure -j $(JOBS)
+
+clean:
+	rm -rf $(BUILD) $(ASAN_BUILD)
