@@ -9,7 +9,7 @@ PACKAGES=(
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
   nlohmann-json3-dev libcli11-dev libgtest-dev googletest
   libglfw3-dev libimgui-dev libstb-dev libgl-dev
-  xvfb xauth xdotool clang-format clang-tidy
+  xvfb xauth xdotool clang-format clang-tidy time bc
 )
 
 missing=()

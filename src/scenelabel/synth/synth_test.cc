@@ -1,0 +1,157 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "scenelabel/io/annotations.h"
+#include "scenelabel/io/image_io.h"
+#include "scenelabel/io/json_util.h"
+#include "scenelabel/io/poses.h"
+#include "scenelabel/io/stray_capture.h"
+#include "scenelabel/synth/synth.h"
+#include "scenelabel/synth/synth_render.h"
+#include "scenelabel/synth/synth_scene.h"
+#include "scenelabel/synth/synth_trajectory.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/text.h"
+#include "testing/testing.h"
+
+namespace scenelabel {
+namespace {
+namespace fs = std::filesystem;
+
+SynthOptions SmallOptions(uint64_t seed) {
+  SynthOptions o;
+  o.seed = seed;
+  o.frames = 8;
+  o.color_width = 160;
+  o.color_height = 120;
+  o.depth_width = 64;
+  o.depth_height = 48;
+  return o;
+}
+
+TEST(SynthWorld, OneObjectPerClassInsideItsTrueBox) {
+  SynthWorldOptions options;
+  options.seed = 4;
+  const SynthWorld world = BuildSynthWorld(options);
+  ASSERT_EQ(world.objects.size(), 5u);
+  for (size_t k = 0; k < world.objects.size(); ++k) {
+    EXPECT_EQ(world.objects[k].class_id, static_cast<int>(k));
+    const SynthSurface* surface = nullptr;
+    for (const SynthSurface& s : world.surfaces) {
+      if (s.instance == static_cast<int>(k) + 1) surface = &s;
+    }
+    ASSERT_NE(surface, nullptr);
+    // Every vertex lies inside the tight box, and the box is tight (touched on each face).
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+    const OrientedBox& box = world.objects[k].true_box;
+    for (const Eigen::Vector3f& v : surface->mesh.vertices) {
+      EXPECT_TRUE(box.Contains(v.cast<double>(), 1e-5));
+      const Eigen::Vector3d local = box.rotation.conjugate() * (v.cast<double>() - box.center);
+      lo = lo.cwiseMin(local);
+      hi = hi.cwiseMax(local);
+    }
+    EXPECT_LT(((hi - lo) - box.dimensions).cwiseAbs().maxCoeff(), 0.01) << k;
+    EXPECT_NEAR(box.center.y() - box.dimensions.y() / 2, 0.0, 1e-6);  // on the floor
+  }
+}
+
+TEST(SynthTrajectory, VioDriftGivesCentimetresOfError) {
+  TrajectoryOptions options;
+  options.seed = 2;
+  const std::vector<Rigid3d> truth = MakeHandheldTrajectory(options);
+  double walked = 0;
+  for (size_t i = 1; i < truth.size(); ++i) walked += (truth[i].translation - truth[i - 1].translation).norm();
+  EXPECT_NEAR(walked, 4.5, 0.6);
+  const std::vector<Rigid3d> odometry = AddVioDrift(truth, {});
+  double sum = 0;
+  for (size_t i = 0; i < truth.size(); ++i) sum += (odometry[i].translation - truth[i].translation).squaredNorm();
+  const double ate = std::sqrt(sum / truth.size());
+  EXPECT_GT(ate, 0.01);
+  EXPECT_LT(ate, 0.1);
+  EXPECT_EQ(odometry[0].translation, truth[0].translation);
+  DriftOptions none;
+  none.scale_error = none.yaw_drift_deg_per_m = none.position_noise_m = 0;
+  const std::vector<Rigid3d> exact = AddVioDrift(truth, none);
+  EXPECT_LT((exact.back().translation - truth.back().translation).norm(), 1e-9);
+}
+
+TEST(SynthRender, NoiselessDepthMatchesTheMeshAndMasksMatchColour) {
+  SynthWorldOptions options;
+  options.seed = 1;
+  const SynthWorld world = BuildSynthWorld(options);
+  const SynthRenderer renderer(world);
+  TrajectoryOptions t;
+  t.seed = 1;
+  t.frames = 3;
+  const Rigid3d pose = MakeHandheldTrajectory(t)[1];
+  PinholeCamera camera{80, 60, 60.0, 60.0, 39.5, 29.5};
+  cv::Mat depth, confidence, bgr, instance;
+  renderer.RenderDepth(camera, pose, 0.0, 7, &depth, &confidence);
+  RayCaster caster;
+  for (const SynthSurface& s : world.surfaces) caster.AddMesh(s.mesh);
+  caster.Commit();
+  HitImage hits;
+  caster.Render(camera, pose, &hits);
+  int compared = 0;
+  for (int r = 0; r < camera.height; ++r) {
+    for (int c = 0; c < camera.width; ++c) {
+      if (confidence.at<uint8_t>(r, c) != 2) continue;  // edge pixels mix depths by design
+      const float z = hits.depth[hits.Index(r, c)];
+      // The 2x2 mean differs from the centre ray on slanted surfaces by at most the spread that
+      // still counts as confident (see RenderDepth).
+      EXPECT_NEAR(depth.at<uint16_t>(r, c) / 1000.0, z, 0.02 + 0.015 * z * z) << r << "," << c;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, camera.width * camera.height / 2);
+  renderer.RenderColor(camera, pose, &bgr, &instance);
+  int object_pixels = 0;
+  for (int r = 0; r < camera.height; ++r) {
+    for (int c = 0; c < camera.width; ++c) {
+      const int mesh = hits.mesh[hits.Index(r, c)];
+      ASSERT_GE(mesh, 0);  // inside a closed room every ray hits something
+      EXPECT_EQ(instance.at<uint16_t>(r, c), world.surfaces[mesh].instance);
+      object_pixels += instance.at<uint16_t>(r, c) > 0;
+    }
+  }
+  EXPECT_GT(object_pixels, 50);
+}
+
+TEST(Synth, WritesACaptureDeterministically) {
+  testing::TempDir dir;
+  const SynthResult a = WriteSynthCapture(dir / "a", SmallOptions(9));
+  WriteSynthCapture(dir / "b", SmallOptions(9));
+  EXPECT_GT(a.odometry_ate_m, 0.0);
+  for (const char* file : {"odometry.csv", "camera_matrix.csv", "imu.csv", "annotations.json",
+                           "ground_truth/frames.csv", "ground_truth/boxes.json"}) {
+    EXPECT_EQ(ReadTextFile(dir / "a" / file), ReadTextFile(dir / "b" / file)) << file;
+  }
+  const cv::Mat da = ReadDepthPng(dir / "a" / "depth" / "000003.png");
+  const cv::Mat db = ReadDepthPng(dir / "b" / "depth" / "000003.png");
+  EXPECT_EQ(cv::countNonZero(da != db), 0);
+  WriteSynthCapture(dir / "c", SmallOptions(10));
+  EXPECT_NE(ReadTextFile(dir / "a" / "odometry.csv"), ReadTextFile(dir / "c" / "odometry.csv"));
+  // Frame 0 of the odometry is the ARKit origin and the true pose of frame 0.
+  const std::vector<FrameRecord> odometry = ReadStrayOdometry(dir / "a" / "odometry.csv", 30);
+  const std::vector<FrameRecord> truth = ReadFramesCsv(dir / "a" / "ground_truth" / "frames.csv");
+  EXPECT_LT(odometry[0].world_from_camera.translation.norm(), 1e-12);
+  EXPECT_LT(truth[0].world_from_camera.translation.norm(), 1e-12);
+  // Gravity is +y: cameras look slightly down, so their forward axis has a negative y.
+  EXPECT_LT((truth[0].world_from_camera.rotation * Eigen::Vector3d::UnitZ()).y(), 0.0);
+  // Loose boxes contain the true ones and rest on the floor.
+  const Annotations loose = ReadAnnotations(dir / "a" / "annotations.json");
+  const Annotations tight =
+      ParseAnnotations(ReadJsonFile(dir / "a" / "ground_truth" / "boxes.json"), "boxes.json");
+  ASSERT_EQ(loose.boxes.size(), tight.boxes.size());
+  for (size_t k = 0; k < loose.boxes.size(); ++k) {
+    EXPECT_GT(loose.boxes[k].box.Volume(), tight.boxes[k].box.Volume());
+    const double floor = tight.boxes[k].box.center.y() - tight.boxes[k].box.dimensions.y() / 2;
+    EXPECT_NEAR(loose.boxes[k].box.center.y() - loose.boxes[k].box.dimensions.y() / 2, floor - 0.01,
+                1e-9);
+  }
+  EXPECT_THROW(WriteSynthCapture(dir / "a", SmallOptions(9)), InputError);  // exists, no --force
+}
+
+}  // namespace
+}  // namespace scenelabel
