@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-
 #include <opencv2/core.hpp>
 
 #include "scenelabel/io/camera_intrinsics.h"
@@ -32,9 +31,8 @@ class ImportE2E : public ::testing::Test {
     if (dir_ == nullptr) {
       dir_ = new TempDir();
       const CliResult r = RunCli({"synth", (dir_->path() / "cap").string(), "--seed", "3",
-                                  "--frames", std::to_string(kFrames), "--width", "192",
-                                  "--height", "144", "--depth-width", "64", "--depth-height", "48",
-                                  "-q"});
+                                  "--frames", std::to_string(kFrames), "--width", "192", "--height",
+                                  "144", "--depth-width", "64", "--depth-height", "48", "-q"});
       synth_ok_ = r.exit_code == 0;
       synth_error_ = r.err;
     }
@@ -54,8 +52,8 @@ class ImportE2E : public ::testing::Test {
   void ExpectBadInput(const fs::path& capture, const fs::path& file, const std::string& fragment,
                       std::vector<std::string> extra = {}) {
     const fs::path dataset = work_.path() / "dataset";
-    std::vector<std::string> args = {"import", capture.string(), "--out", dataset.string(),
-                                     "--format", "stray"};
+    std::vector<std::string> args = {"import",         capture.string(), "--out",
+                                     dataset.string(), "--format",       "stray"};
     args.insert(args.end(), extra.begin(), extra.end());
     const CliResult r = RunCli(args);
     EXPECT_EQ(r.exit_code, 2) << r.err;
@@ -80,12 +78,15 @@ std::string ImportE2E::synth_error_;
 
 TEST_F(ImportE2E, SynthCaptureImportsWithMatchingCountsAndIntrinsics) {
   const fs::path dataset = work_.path() / "dataset";
-  const CliResult r = RunCli({"import", (dir_->path() / "cap").string(), "--out", dataset.string()});
+  const CliResult r =
+      RunCli({"import", (dir_->path() / "cap").string(), "--out", dataset.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const fs::path scene = dataset / "cap";
   int colors = 0, depths = 0;
-  for (const auto& e : fs::directory_iterator(scene / "color")) colors += e.path().extension() == ".jpg";
-  for (const auto& e : fs::directory_iterator(scene / "depth")) depths += e.path().extension() == ".png";
+  for (const auto& e : fs::directory_iterator(scene / "color"))
+    colors += e.path().extension() == ".jpg";
+  for (const auto& e : fs::directory_iterator(scene / "depth"))
+    depths += e.path().extension() == ".png";
   const std::vector<FrameRecord> frames = ReadFramesCsv(scene / "frames.csv");
   EXPECT_EQ(colors, kFrames);
   EXPECT_EQ(depths, kFrames);
@@ -107,15 +108,16 @@ TEST_F(ImportE2E, SynthCaptureImportsWithMatchingCountsAndIntrinsics) {
   EXPECT_EQ(check.exit_code, 0) << check.err;
   EXPECT_NE(check.out.find("frames      12"), std::string::npos) << check.out;
   // A second import skips the existing scene; --force replaces it.
-  const CliResult again = RunCli({"import", (dir_->path() / "cap").string(), "--out", dataset.string()});
+  const CliResult again =
+      RunCli({"import", (dir_->path() / "cap").string(), "--out", dataset.string()});
   EXPECT_EQ(again.exit_code, 0);
   EXPECT_NE(again.err.find("skipped"), std::string::npos) << again.err;
 }
 
 TEST_F(ImportE2E, EveryKeepsFrameNamesAndPosesConsistent) {
   const fs::path dataset = work_.path() / "dataset";
-  const CliResult r = RunCli({"import", (dir_->path() / "cap").string(), "--out",
-                              dataset.string(), "--every", "5", "--width", "96", "--height", "72"});
+  const CliResult r = RunCli({"import", (dir_->path() / "cap").string(), "--out", dataset.string(),
+                              "--every", "5", "--width", "96", "--height", "72"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const fs::path scene = dataset / "cap";
   const std::vector<FrameRecord> frames = ReadFramesCsv(scene / "frames.csv");
@@ -124,7 +126,8 @@ TEST_F(ImportE2E, EveryKeepsFrameNamesAndPosesConsistent) {
   ASSERT_EQ(frames.size(), 3u);  // rows 0, 5, 10
   for (size_t i = 0; i < frames.size(); ++i) {
     EXPECT_EQ(frames[i].frame, static_cast<int>(5 * i));
-    EXPECT_EQ(frames[i].world_from_camera.translation, odometry[5 * i].world_from_camera.translation);
+    EXPECT_EQ(frames[i].world_from_camera.translation,
+              odometry[5 * i].world_from_camera.translation);
     EXPECT_TRUE(fs::exists(scene / "color" / (FrameStem(5 * i) + ".jpg")));
     EXPECT_TRUE(fs::exists(scene / "depth" / (FrameStem(5 * i) + ".png")));
     EXPECT_TRUE(fs::exists(scene / "ground_truth" / "instance" / (FrameStem(5 * i) + ".png")));
@@ -137,17 +140,20 @@ TEST_F(ImportE2E, EveryKeepsFrameNamesAndPosesConsistent) {
   EXPECT_EQ(scene_frame.size(), cv::Size(96, 72));
   const CameraIntrinsics in = ReadCameraIntrinsics(scene / "camera_intrinsics.json");
   EXPECT_EQ(in.color.width, 96);
-  EXPECT_NEAR(in.color.fx, ReadCameraMatrixCsv(dir_->path() / "cap" / "camera_matrix.csv")(0, 0) / 2,
-              1e-9);
+  EXPECT_NEAR(in.color.fx,
+              ReadCameraMatrixCsv(dir_->path() / "cap" / "camera_matrix.csv")(0, 0) / 2, 1e-9);
   EXPECT_EQ(RunCli({"check", scene.string()}).exit_code, 0);
 }
 
 TEST_F(ImportE2E, ConfidenceFilterZeroesLowConfidenceDepth) {
   const fs::path dataset = work_.path() / "dataset";
   ASSERT_EQ(RunCli({"import", (dir_->path() / "cap").string(), "--out", (dataset / "a").string(),
-                    "--confidence", "0"}).exit_code, 0);
+                    "--confidence", "0"})
+                .exit_code,
+            0);
   ASSERT_EQ(RunCli({"import", (dir_->path() / "cap").string(), "--out", (dataset / "b").string()})
-                .exit_code, 0);
+                .exit_code,
+            0);
   const cv::Mat conf = ReadGrayPng(dir_->path() / "cap" / "confidence" / "000004.png");
   const cv::Mat all = ReadDepthPng(dataset / "a" / "cap" / "depth" / "000004.png");
   const cv::Mat filtered = ReadDepthPng(dataset / "b" / "cap" / "depth" / "000004.png");
@@ -278,7 +284,8 @@ TEST_F(ImportE2E, CameraMatrixNot3x3) {
 TEST_F(ImportE2E, IntrinsicsThatDoNotMatchTheImages) {
   const fs::path dataset = work_.path() / "dataset";
   ASSERT_EQ(RunCli({"import", (dir_->path() / "cap").string(), "--out", dataset.string(), "-q"})
-                .exit_code, 0);
+                .exit_code,
+            0);
   const fs::path scene = dataset / "cap";
   CameraIntrinsics in = ReadCameraIntrinsics(scene / "camera_intrinsics.json");
   in.color.width = 200;
@@ -290,9 +297,10 @@ TEST_F(ImportE2E, IntrinsicsThatDoNotMatchTheImages) {
 }
 
 TEST_F(ImportE2E, NonsenseOptions) {
-  for (const std::vector<std::string>& extra :
-       {std::vector<std::string>{"--every", "0"}, {"--confidence", "3"}, {"--width", "100"},
-        {"--format", "bogus"}}) {
+  for (const std::vector<std::string>& extra : {std::vector<std::string>{"--every", "0"},
+                                                {"--confidence", "3"},
+                                                {"--width", "100"},
+                                                {"--format", "bogus"}}) {
     std::vector<std::string> args = {"import", (dir_->path() / "cap").string(), "--out",
                                      (work_.path() / "d").string()};
     args.insert(args.end(), extra.begin(), extra.end());

@@ -78,7 +78,9 @@ TEST(RealData, TumWithoutPresetNeedsIntrinsics) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--tum-preset"), std::string::npos) << r.err;
   EXPECT_EQ(RunCli({"import", (dir / "sequence").string(), "--out", (dir / "ds").string(),
-                    "--tum-preset", "fr1"}).exit_code, 0);
+                    "--tum-preset", "fr1"})
+                .exit_code,
+            0);
 }
 
 TEST(RealData, SevenScenesWithAndWithoutPoses) {
@@ -102,7 +104,9 @@ TEST(RealData, SevenScenesWithAndWithoutPoses) {
   EXPECT_EQ(ReadFramesCsv(bare / "frames.csv")[3].world_from_camera.translation.norm(), 0.0);
   EXPECT_EQ(ReadCaptureInfo(bare / "capture.json").pose_source, PoseSource::kNone);
   EXPECT_LT((ReadFramesCsv(bare / "ground_truth" / "frames.csv")[3].world_from_camera.translation -
-             pose.translation).norm(), 1e-9);
+             pose.translation)
+                .norm(),
+            1e-9);
 }
 
 TEST(RealData, Open3DFolderFixture) {

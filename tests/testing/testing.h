@@ -1,11 +1,11 @@
 // Test helpers: temporary folders, fixture paths, running the CLI binary.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace scenelabel::testing {
 

@@ -25,7 +25,8 @@ void AddCheckCommand(CLI::App& app) {
       }
       std::printf("  depth       %dx%d PNG%s\n", s.depth_width, s.depth_height,
                   s.has_confidence ? " + confidence" : "");
-      std::printf("  trajectory  %s\n", s.has_trajectory ? "scene/trajectory.log" : "not integrated");
+      std::printf("  trajectory  %s\n",
+                  s.has_trajectory ? "scene/trajectory.log" : "not integrated");
       std::printf("  mesh        %s\n", s.has_mesh ? "scene/integrated.ply" : "none");
       if (s.has_annotations) {
         std::printf("  annotations %d boxes\n", s.num_boxes);

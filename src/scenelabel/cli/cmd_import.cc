@@ -17,8 +17,9 @@ void AddImportCommand(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
-      "import", "Import raw captures (Stray Scanner, TUM RGB-D, Open3D/Redwood, 7-Scenes) into "
-                "scene folders of a dataset");
+      "import",
+      "Import raw captures (Stray Scanner, TUM RGB-D, Open3D/Redwood, 7-Scenes) into "
+      "scene folders of a dataset");
   cmd->add_option("captures", args->captures, "Capture folders")->required();
   cmd->add_option("--out,-o", args->out, "Dataset folder (created if missing)")->required();
   cmd->add_option("--format", args->options.format, "auto|stray|tum|redwood|7scenes")

@@ -16,8 +16,9 @@ void AddSynthCommand(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
-      "synth", "Write a synthetic Stray Scanner capture of a room with objects, with exact "
-               "ground truth (poses, boxes, instance masks, mesh)");
+      "synth",
+      "Write a synthetic Stray Scanner capture of a room with objects, with exact "
+      "ground truth (poses, boxes, instance masks, mesh)");
   cmd->add_option("out", args->out, "Output capture folder")->required();
   cmd->add_option("--seed", args->options.seed, "Random seed (same seed, same capture)")
       ->capture_default_str();

@@ -1,8 +1,7 @@
 // scenelabel: turns handheld RGB-D scans into labelled datasets. See README.md.
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
-
-#include <CLI/CLI.hpp>
 
 #include "scenelabel/cli/commands.h"
 #include "scenelabel/util/error.h"

@@ -62,8 +62,8 @@ TEST(OrientedBox, CornersAndContains) {
   EXPECT_LT((corners[0] - Eigen::Vector3d(1 + 2, 2 - 1, 0)).norm(), 1e-12);
   EXPECT_LT((corners[7] - Eigen::Vector3d(1 - 2, 2 + 1, 6)).norm(), 1e-12);
   EXPECT_TRUE(box.Contains({1, 2, 3}));
-  EXPECT_TRUE(box.Contains({2.9, 2.9, 5.9}));   // x extent is 4 after rotation
-  EXPECT_FALSE(box.Contains({1, 3.5, 3}));      // y extent is only 2
+  EXPECT_TRUE(box.Contains({2.9, 2.9, 5.9}));  // x extent is 4 after rotation
+  EXPECT_FALSE(box.Contains({1, 3.5, 3}));     // y extent is only 2
   EXPECT_DOUBLE_EQ(box.Volume(), 48.0);
 }
 

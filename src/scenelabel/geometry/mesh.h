@@ -1,10 +1,9 @@
 // Triangle meshes and point clouds as plain arrays, the type every layer above io sees.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace scenelabel {
 

@@ -1,10 +1,9 @@
 // An oriented 3D box: centre, rotation world_from_box and full extents along the box axes.
 #pragma once
 
-#include <array>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 
 #include "scenelabel/geometry/rigid3d.h"
 

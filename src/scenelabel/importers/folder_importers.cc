@@ -42,12 +42,13 @@ Rigid3d ReadPoseTxt(const fs::path& path) {
   std::vector<double> values;
   for (const std::string& f : SplitWhitespace(ReadTextFile(path))) {
     const auto v = ParseDouble(f);
-    if (!v) throw InputError(path.string(), "", "expected a 4x4 matrix of numbers, got '" + f + "'");
+    if (!v)
+      throw InputError(path.string(), "", "expected a 4x4 matrix of numbers, got '" + f + "'");
     values.push_back(*v);
   }
   if (values.size() != 16) {
-    throw InputError(path.string(), "", "expected a 4x4 matrix (16 numbers), got " +
-                                            std::to_string(values.size()));
+    throw InputError(path.string(), "",
+                     "expected a 4x4 matrix (16 numbers), got " + std::to_string(values.size()));
   }
   return ParsePoseMatrix(values, path.string(), "");
 }
@@ -98,10 +99,10 @@ ImportResult ImportSevenScenes(const fs::path& capture, const fs::path& target,
     input.frames.push_back(pair);
   }
   const cv::Size depth_size = ReadImageSize(input.frames.front().depth);
-  const cv::Size color_size =
-      has_color ? ReadImageSize(input.frames.front().color) : depth_size;
+  const cv::Size color_size = has_color ? ReadImageSize(input.frames.front().color) : depth_size;
   if (!options.intrinsics.empty()) {
-    input.color_camera = ReadIntrinsicsFile(options.intrinsics, color_size.width, color_size.height);
+    input.color_camera =
+        ReadIntrinsicsFile(options.intrinsics, color_size.width, color_size.height);
   } else if (fs::exists(capture / "camera-intrinsics.txt")) {
     input.color_camera =
         ReadIntrinsicsFile(capture / "camera-intrinsics.txt", color_size.width, color_size.height);
@@ -117,8 +118,9 @@ ImportResult ImportSevenScenes(const fs::path& capture, const fs::path& target,
     LogWarning(capture.string() + ": no camera-intrinsics.txt, using 7-Scenes' fx=fy=585");
   }
   input.depth_camera = input.color_camera.Scaled(depth_size.width, depth_size.height);
-  LogInfo(capture.string() + ": 7-Scenes depth is not registered to colour; the depth camera's "
-                             "intrinsics are used for both");
+  LogInfo(capture.string() +
+          ": 7-Scenes depth is not registered to colour; the depth camera's "
+          "intrinsics are used for both");
   return WriteFramePairs(input, target, options);
 }
 
@@ -136,8 +138,7 @@ ImportResult ImportRedwood(const fs::path& capture, const fs::path& target,
   if (colors.size() != depths.size()) {
     throw InputError((capture / "depth").string(), "",
                      "expected one depth image per colour image in " + color_dir.string() + " (" +
-                         std::to_string(colors.size()) + "), got " +
-                         std::to_string(depths.size()));
+                         std::to_string(colors.size()) + "), got " + std::to_string(depths.size()));
   }
   if (colors.empty()) throw InputError(color_dir.string(), "", "expected images, found none");
 
@@ -184,8 +185,9 @@ ImportResult ImportRedwood(const fs::path& capture, const fs::path& target,
     input.color_camera = ReadIntrinsicsFile(intrinsics_file, size.width, size.height);
   } else {
     input.color_camera = DefaultPrimeSense(size.width, size.height);
-    LogWarning(capture.string() + ": no intrinsics JSON found, using PrimeSense defaults "
-                                  "(fx=fy=525, cx=319.5, cy=239.5)");
+    LogWarning(capture.string() +
+               ": no intrinsics JSON found, using PrimeSense defaults "
+               "(fx=fy=525, cx=319.5, cy=239.5)");
   }
   const cv::Size depth_size = ReadImageSize(depths.front());
   input.depth_camera = input.color_camera.Scaled(depth_size.width, depth_size.height);

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <fstream>
-
 #include <opencv2/imgproc.hpp>
 
 #include "scenelabel/importers/scene_writer.h"
@@ -32,8 +31,8 @@ ImportResult WriteFramePairs(const FramePairImport& input, const fs::path& targe
 
   const bool resize = options.width > 0;
   CameraIntrinsics intrinsics;
-  intrinsics.color = resize ? input.color_camera.Scaled(options.width, options.height)
-                            : input.color_camera;
+  intrinsics.color =
+      resize ? input.color_camera.Scaled(options.width, options.height) : input.color_camera;
   if (!has_color) intrinsics.color = input.depth_camera;
   intrinsics.depth_width = input.depth_camera.width;
   intrinsics.depth_height = input.depth_camera.height;
@@ -44,8 +43,7 @@ ImportResult WriteFramePairs(const FramePairImport& input, const fs::path& targe
   Progress progress("frames", static_cast<long long>(kept.size()));
   tbb::parallel_for(size_t{0}, kept.size(), [&](size_t i) {
     const FramePair& pair = kept[i];
-    cv::Mat depth =
-        ReadDepthPng(pair.depth, input.depth_camera.width, input.depth_camera.height);
+    cv::Mat depth = ReadDepthPng(pair.depth, input.depth_camera.width, input.depth_camera.height);
     if (input.invalid_depth != 0) depth.setTo(0, depth == input.invalid_depth);
     if (input.depth_to_mm != 1.0) {
       cv::Mat scaled;
@@ -81,7 +79,7 @@ ImportResult WriteFramePairs(const FramePairImport& input, const fs::path& targe
   std::optional<std::vector<FrameRecord>> ground_truth;
   if (input.has_poses && input.poses_are_ground_truth) ground_truth = records;
   const bool use_poses = input.has_poses && !options.no_poses;
-  info.pose_source = !use_poses ? PoseSource::kNone
+  info.pose_source = !use_poses                     ? PoseSource::kNone
                      : input.poses_are_ground_truth ? PoseSource::kGroundTruth
                                                     : PoseSource::kOdometry;
   writer.Finish(use_poses ? records : WithoutPoses(records), intrinsics, info, ground_truth);

@@ -14,21 +14,21 @@
 namespace scenelabel {
 
 struct FramePair {
-  FrameRecord record;                 // frame index (file stem), timestamp, pose (if any)
-  std::filesystem::path color;        // empty for depth-only
+  FrameRecord record;           // frame index (file stem), timestamp, pose (if any)
+  std::filesystem::path color;  // empty for depth-only
   std::filesystem::path depth;
 };
 
 struct FramePairImport {
-  std::vector<FramePair> frames;      // all frames of the capture, before --every
-  PinholeCamera color_camera;         // for the colour images as they are on disk
-  PinholeCamera depth_camera;         // for the depth images as they are on disk
-  double depth_to_mm = 1.0;           // stored value * depth_to_mm = millimetres
-  uint16_t invalid_depth = 0;         // a value that means "no reading" besides 0 (65535 in 7-Scenes)
+  std::vector<FramePair> frames;  // all frames of the capture, before --every
+  PinholeCamera color_camera;     // for the colour images as they are on disk
+  PinholeCamera depth_camera;     // for the depth images as they are on disk
+  double depth_to_mm = 1.0;       // stored value * depth_to_mm = millimetres
+  uint16_t invalid_depth = 0;     // a value that means "no reading" besides 0 (65535 in 7-Scenes)
   double fps = 30.0;
   bool poses_are_ground_truth = false;
   bool has_poses = true;
-  CaptureInfo info;                   // source_format and source_path filled by the caller
+  CaptureInfo info;  // source_format and source_path filled by the caller
 };
 
 ImportResult WriteFramePairs(const FramePairImport& input, const std::filesystem::path& target,

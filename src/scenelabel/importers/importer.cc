@@ -12,8 +12,8 @@ namespace fs = std::filesystem;
 void ImportOptions::Validate() const {
   if (format != "auto" && format != "stray" && format != "tum" && format != "redwood" &&
       format != "7scenes") {
-    throw InputError("", "--format", "expected auto, stray, tum, redwood or 7scenes, got '" +
-                                         format + "'");
+    throw InputError("", "--format",
+                     "expected auto, stray, tum, redwood or 7scenes, got '" + format + "'");
   }
   if (every < 1) {
     throw InputError("", "--every", "expected a positive integer, got " + std::to_string(every));
@@ -37,7 +37,8 @@ void ImportOptions::Validate() const {
 }
 
 std::string DetectCaptureFormat(const fs::path& capture) {
-  if (!fs::is_directory(capture)) throw InputError(capture.string(), "", "capture folder not found");
+  if (!fs::is_directory(capture))
+    throw InputError(capture.string(), "", "capture folder not found");
   if (LooksLikeStray(capture)) return "stray";
   if (LooksLikeTum(capture)) return "tum";
   if (LooksLikeSevenScenes(capture)) return "7scenes";
@@ -54,10 +55,12 @@ ImportResult ImportCapture(const fs::path& capture, const fs::path& dataset,
   const auto start = std::chrono::steady_clock::now();
   const std::string format =
       options.format == "auto" ? DetectCaptureFormat(capture) : options.format;
-  if (!fs::is_directory(capture)) throw InputError(capture.string(), "", "capture folder not found");
+  if (!fs::is_directory(capture))
+    throw InputError(capture.string(), "", "capture folder not found");
   std::string name = options.scene_name;
   if (name.empty()) name = fs::absolute(capture).lexically_normal().filename().string();
-  if (name.empty()) name = fs::absolute(capture).lexically_normal().parent_path().filename().string();
+  if (name.empty())
+    name = fs::absolute(capture).lexically_normal().parent_path().filename().string();
   const fs::path target = dataset / name;
   if (fs::exists(target) && !options.force) {
     LogInfo(target.string() + " exists, skipped (use --force to replace it)");
@@ -68,12 +71,15 @@ ImportResult ImportCapture(const fs::path& capture, const fs::path& dataset,
     return skipped;
   }
   ImportResult result;
-  if (format == "stray") result = ImportStray(capture, target, options);
-  else if (format == "tum") result = ImportTum(capture, target, options);
-  else if (format == "7scenes") result = ImportSevenScenes(capture, target, options);
-  else result = ImportRedwood(capture, target, options);
-  result.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (format == "stray")
+    result = ImportStray(capture, target, options);
+  else if (format == "tum")
+    result = ImportTum(capture, target, options);
+  else if (format == "7scenes")
+    result = ImportSevenScenes(capture, target, options);
+  else
+    result = ImportRedwood(capture, target, options);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 

@@ -125,8 +125,8 @@ PinholeCamera ReadIntrinsicsFile(const fs::path& path, int width, int height) {
         values.push_back(*v);
       }
       if (values.size() != 9) {
-        throw InputError(path.string(), "", "expected a 3x3 matrix (9 numbers), got " +
-                                                std::to_string(values.size()));
+        throw InputError(path.string(), "",
+                         "expected a 3x3 matrix (9 numbers), got " + std::to_string(values.size()));
       }
       for (int i = 0; i < 9; ++i) k(i / 3, i % 3) = values[i];
     }

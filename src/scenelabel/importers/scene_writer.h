@@ -2,11 +2,10 @@
 #pragma once
 
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "scenelabel/io/camera_intrinsics.h"
 #include "scenelabel/io/poses.h"
@@ -40,8 +39,7 @@ class SceneWriter {
   // Writes frames.csv, camera_intrinsics.json, capture.json and (when given) ground truth poses,
   // then renames the staging folder into place.
   void Finish(const std::vector<FrameRecord>& frames, const CameraIntrinsics& intrinsics,
-              const CaptureInfo& info,
-              const std::optional<std::vector<FrameRecord>>& ground_truth);
+              const CaptureInfo& info, const std::optional<std::vector<FrameRecord>>& ground_truth);
 
  private:
   StagedDir staged_;

@@ -3,8 +3,8 @@
 #include <tbb/parallel_pipeline.h>
 
 #include <algorithm>
-#include <cmath>
 #include <atomic>
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -211,16 +211,17 @@ ImportResult ImportStray(const fs::path& capture, const fs::path& target,
         video->frame_count() != static_cast<long long>(files.odometry.size())) {
       const long long n = video->frame_count();
       const size_t rows = files.odometry.size();
-      throw InputError(video_path.string(), "",
-                       "expected " + std::to_string(rows) + " frames (one per row of " +
-                           (capture / "odometry.csv").string() + "), got " + std::to_string(n) +
-                           (n < static_cast<long long>(rows)
-                                ? "; frames " + FrameStem(files.odometry[n].frame) +
-                                      " onwards have no video frame"
-                                : ""));
+      throw InputError(
+          video_path.string(), "",
+          "expected " + std::to_string(rows) + " frames (one per row of " +
+              (capture / "odometry.csv").string() + "), got " + std::to_string(n) +
+              (n < static_cast<long long>(rows) ? "; frames " + FrameStem(files.odometry[n].frame) +
+                                                      " onwards have no video frame"
+                                                : ""));
     }
   } else {
-    if (files.odometry.size() > 1 && files.odometry.back().timestamp > files.odometry.front().timestamp) {
+    if (files.odometry.size() > 1 &&
+        files.odometry.back().timestamp > files.odometry.front().timestamp) {
       std::vector<double> steps;
       for (size_t i = 1; i < files.odometry.size(); ++i) {
         steps.push_back(files.odometry[i].timestamp - files.odometry[i - 1].timestamp);
@@ -252,9 +253,8 @@ ImportResult ImportStray(const fs::path& capture, const fs::path& target,
     video_camera = ReadIntrinsicsFile(options.intrinsics, video_width, video_height);
   }
   if (files.has_video) {
-    intrinsics.color = (options.width > 0)
-                           ? video_camera.Scaled(options.width, options.height)
-                           : video_camera;
+    intrinsics.color =
+        (options.width > 0) ? video_camera.Scaled(options.width, options.height) : video_camera;
   } else {
     // Depth-only: the "colour" camera of the scene is the depth camera itself.
     intrinsics.color = video_camera.Scaled(first_depth.cols, first_depth.rows);

@@ -51,8 +51,8 @@ std::vector<std::pair<Stamped, Stamped>> Associate(const std::vector<Stamped>& r
     const auto it = std::lower_bound(depth.begin(), depth.end(), rgb[i].timestamp - max_difference,
                                      [](const Stamped& s, double t) { return s.timestamp < t; });
     for (auto j = it; j != depth.end() && j->timestamp <= rgb[i].timestamp + max_difference; ++j) {
-      candidates.push_back({std::abs(j->timestamp - rgb[i].timestamp), i,
-                            static_cast<size_t>(j - depth.begin())});
+      candidates.push_back(
+          {std::abs(j->timestamp - rgb[i].timestamp), i, static_cast<size_t>(j - depth.begin())});
     }
   }
   std::sort(candidates.begin(), candidates.end(),
@@ -133,8 +133,8 @@ ImportResult ImportTum(const fs::path& capture, const fs::path& target,
   if (!options.intrinsics.empty()) {
     input.color_camera = ReadIntrinsicsFile(options.intrinsics, size.width, size.height);
   } else {
-    const std::string preset = options.tum_preset.empty() ? PresetFromName(capture)
-                                                          : options.tum_preset;
+    const std::string preset =
+        options.tum_preset.empty() ? PresetFromName(capture) : options.tum_preset;
     if (preset.empty()) {
       throw InputError(capture.string(), "",
                        "expected --tum-preset fr1|fr2|fr3 or --intrinsics FILE (the folder name "
@@ -166,7 +166,8 @@ ImportResult ImportTum(const fs::path& capture, const fs::path& target,
                " frames lie outside the ground-truth time span and were dropped");
   }
   // Frame indices count imported pairs from 0.
-  for (size_t i = 0; i < input.frames.size(); ++i) input.frames[i].record.frame = static_cast<int>(i);
+  for (size_t i = 0; i < input.frames.size(); ++i)
+    input.frames[i].record.frame = static_cast<int>(i);
   if (input.frames.size() >= 2) {
     input.fps = (input.frames.size() - 1) /
                 (input.frames.back().record.timestamp - input.frames.front().record.timestamp);

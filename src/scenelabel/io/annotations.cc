@@ -19,8 +19,8 @@ int ReadClassId(const json& item, const std::string& where, const fs::path& path
   if (!has_class && !has_instance) {
     throw InputError(path.string(), where, "expected 'class_id' or 'instance_id'");
   }
-  const int id = RequireInt(item[has_class ? "class_id" : "instance_id"],
-                            where + ".class_id", path);
+  const int id =
+      RequireInt(item[has_class ? "class_id" : "instance_id"], where + ".class_id", path);
   if (id < 0) {
     throw InputError(path.string(), where, "expected class_id >= 0, got " + std::to_string(id));
   }
@@ -29,8 +29,8 @@ int ReadClassId(const json& item, const std::string& where, const fs::path& path
 
 Eigen::Vector3d ReadVector3(const json& item, const std::string& key, const std::string& where,
                             const fs::path& path) {
-  const std::vector<double> v = RequireNumbers(RequireField(item, key, path), 3, where + "." + key,
-                                               path);
+  const std::vector<double> v =
+      RequireNumbers(RequireField(item, key, path), 3, where + "." + key, path);
   return {v[0], v[1], v[2]};
 }
 
@@ -89,13 +89,12 @@ Annotations ParseAnnotations(const json& root, const fs::path& path) {
     box.box.dimensions = ReadVector3(boxes[i], "dimensions", where, path);
     if ((box.box.dimensions.array() <= 0).any()) {
       throw InputError(path.string(), where + ".dimensions",
-                       "expected positive extents, got [" +
-                           FormatDouble(box.box.dimensions.x()) + ", " +
-                           FormatDouble(box.box.dimensions.y()) + ", " +
+                       "expected positive extents, got [" + FormatDouble(box.box.dimensions.x()) +
+                           ", " + FormatDouble(box.box.dimensions.y()) + ", " +
                            FormatDouble(box.box.dimensions.z()) + "]");
     }
-    box.extra = Strip(boxes[i], {"class_id", "instance_id", "position", "orientation",
-                                 "dimensions"});
+    box.extra =
+        Strip(boxes[i], {"class_id", "instance_id", "position", "orientation", "dimensions"});
     out.boxes.push_back(std::move(box));
   }
   const json& keypoints = ListOrEmpty(root, "keypoints", path);
@@ -120,15 +119,16 @@ Annotations ParseAnnotations(const json& root, const fs::path& path) {
     if ((rect.size.array() <= 0).any()) {
       throw InputError(path.string(), where + ".size", "expected positive width and height");
     }
-    rect.extra = Strip(rectangles[i], {"class_id", "instance_id", "center", "orientation",
-                                       "size"});
+    rect.extra = Strip(rectangles[i], {"class_id", "instance_id", "center", "orientation", "size"});
     out.rectangles.push_back(std::move(rect));
   }
   out.extra = Strip(root, {"bounding_boxes", "keypoints", "rectangles"});
   return out;
 }
 
-Annotations ReadAnnotations(const fs::path& path) { return ParseAnnotations(ReadJsonFile(path), path); }
+Annotations ReadAnnotations(const fs::path& path) {
+  return ParseAnnotations(ReadJsonFile(path), path);
+}
 
 json AnnotationsToJson(const Annotations& a) {
   json root = a.extra.is_object() ? a.extra : json::object();
@@ -208,16 +208,18 @@ DatasetMetadata ParseMetadata(const json& root, const fs::path& path) {
   if (root.contains("num_classes")) {
     const int n = RequireInt(root["num_classes"], "num_classes", path);
     if (n < static_cast<int>(out.classes.size())) {
-      throw InputError(path.string(), "field 'num_classes'",
-                       "expected at least " + std::to_string(out.classes.size()) + ", got " +
-                           std::to_string(n));
+      throw InputError(
+          path.string(), "field 'num_classes'",
+          "expected at least " + std::to_string(out.classes.size()) + ", got " + std::to_string(n));
     }
   }
   out.extra = Strip(root, {"num_classes", "instances"});
   return out;
 }
 
-DatasetMetadata ReadMetadata(const fs::path& path) { return ParseMetadata(ReadJsonFile(path), path); }
+DatasetMetadata ReadMetadata(const fs::path& path) {
+  return ParseMetadata(ReadJsonFile(path), path);
+}
 
 json MetadataToJson(const DatasetMetadata& m) {
   json root = m.extra.is_object() ? m.extra : json::object();

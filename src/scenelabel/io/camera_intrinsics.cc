@@ -6,10 +6,17 @@
 
 namespace scenelabel {
 namespace {
-const char* kKnownKeys[] = {"intrinsic_matrix", "width",        "height",
-                            "depth_scale",      "depth_format", "fps",
-                            "depth_width",      "depth_height", "camera_model",
-                            "distortion_model", "distortion_coefficients"};
+const char* kKnownKeys[] = {"intrinsic_matrix",
+                            "width",
+                            "height",
+                            "depth_scale",
+                            "depth_format",
+                            "fps",
+                            "depth_width",
+                            "depth_height",
+                            "camera_model",
+                            "distortion_model",
+                            "distortion_coefficients"};
 
 int PositiveInt(const nlohmann::json& json, const std::string& key,
                 const std::filesystem::path& path) {
@@ -80,8 +87,8 @@ CameraIntrinsics ParseCameraIntrinsics(const nlohmann::json& json,
   }
   if (json.contains("distortion_coefficients")) {
     const auto& c = json["distortion_coefficients"];
-    out.distortion_coefficients = RequireNumbers(c, c.is_array() ? c.size() : 0,
-                                                 "distortion_coefficients", path);
+    out.distortion_coefficients =
+        RequireNumbers(c, c.is_array() ? c.size() : 0, "distortion_coefficients", path);
   }
   for (auto it = json.begin(); it != json.end(); ++it) {
     bool known = false;
@@ -97,8 +104,8 @@ CameraIntrinsics ReadCameraIntrinsics(const std::filesystem::path& path) {
 
 nlohmann::json CameraIntrinsicsToJson(const CameraIntrinsics& in) {
   nlohmann::json json = in.extra.is_object() ? in.extra : nlohmann::json::object();
-  json["intrinsic_matrix"] = {in.color.fx, 0.0, 0.0, 0.0, in.color.fy, 0.0,
-                              in.color.cx, in.color.cy, 1.0};
+  json["intrinsic_matrix"] = {in.color.fx, 0.0,         0.0,         0.0, in.color.fy,
+                              0.0,         in.color.cx, in.color.cy, 1.0};
   json["width"] = in.color.width;
   json["height"] = in.color.height;
   json["depth_scale"] = in.depth_scale;

@@ -3,24 +3,23 @@
 #pragma once
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "scenelabel/geometry/pinhole_camera.h"
 
 namespace scenelabel {
 
 struct CameraIntrinsics {
-  PinholeCamera color;            // intrinsics of the colour images, at width x height
-  int depth_width = 0;            // 0 when the file does not say
+  PinholeCamera color;  // intrinsics of the colour images, at width x height
+  int depth_width = 0;  // 0 when the file does not say
   int depth_height = 0;
-  double depth_scale = 1000.0;    // depth value / depth_scale = metres
+  double depth_scale = 1000.0;  // depth value / depth_scale = metres
   std::string depth_format = "Z16";
-  double fps = 0.0;               // 0 when unknown
-  std::string camera_model;       // optional, e.g. "pinhole"
-  std::string distortion_model;   // optional
+  double fps = 0.0;              // 0 when unknown
+  std::string camera_model;      // optional, e.g. "pinhole"
+  std::string distortion_model;  // optional
   std::vector<double> distortion_coefficients;
   nlohmann::json extra = nlohmann::json::object();  // unknown keys, kept on rewrite
 

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
-
 #include <opencv2/imgcodecs.hpp>
 
 #include "scenelabel/util/error.h"
@@ -15,7 +14,8 @@ namespace {
 
 std::vector<unsigned char> ReadBytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), "", fs::exists(path) ? "cannot be read" : "file not found");
+  if (!in)
+    throw InputError(path.string(), "", fs::exists(path) ? "cannot be read" : "file not found");
   return std::vector<unsigned char>((std::istreambuf_iterator<char>(in)),
                                     std::istreambuf_iterator<char>());
 }
@@ -25,8 +25,9 @@ cv::Mat Decode(const fs::path& path, int flags, const char* what) {
   cv::Mat image;
   if (!bytes.empty()) image = cv::imdecode(bytes, flags);
   if (image.empty()) {
-    throw InputError(path.string(), "", std::string("expected ") + what +
-                                            ", got a file that does not decode (corrupt or empty)");
+    throw InputError(
+        path.string(), "",
+        std::string("expected ") + what + ", got a file that does not decode (corrupt or empty)");
   }
   return image;
 }
@@ -71,7 +72,8 @@ cv::Mat ReadColorImage(const fs::path& path, int width, int height) {
 
 cv::Size ReadImageSize(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), "", fs::exists(path) ? "cannot be read" : "file not found");
+  if (!in)
+    throw InputError(path.string(), "", fs::exists(path) ? "cannot be read" : "file not found");
   unsigned char head[32] = {};
   in.read(reinterpret_cast<char*>(head), sizeof(head));
   if (in.gcount() >= 24 && head[0] == 0x89 && head[1] == 'P' && head[2] == 'N' && head[3] == 'G') {
@@ -110,7 +112,8 @@ std::vector<unsigned char> EncodeJpeg(const cv::Mat& bgr, int quality) {
 
 void WriteBytes(const fs::path& path, const std::vector<unsigned char>& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
   out.close();
   if (!out) throw InputError(path.string(), "", "cannot be written");
 }
@@ -139,7 +142,8 @@ cv::Mat ReadNpyDepth(const fs::path& path) {
     offset = 10;
   } else {
     if (bytes.size() < 12) throw InputError(p, "", "expected a .npy header, file is truncated");
-    header_len = bytes[8] | (bytes[9] << 8) | (bytes[10] << 16) | (static_cast<size_t>(bytes[11]) << 24);
+    header_len =
+        bytes[8] | (bytes[9] << 8) | (bytes[10] << 16) | (static_cast<size_t>(bytes[11]) << 24);
     offset = 12;
   }
   if (offset + header_len > bytes.size()) throw InputError(p, "", "truncated .npy header");
@@ -161,7 +165,8 @@ cv::Mat ReadNpyDepth(const fs::path& path) {
   const std::string shape_text = value_of("shape");
   const size_t open = shape_text.find('(');
   const size_t close = shape_text.find(')');
-  const std::vector<std::string> dims = SplitFields(shape_text.substr(open + 1, close - open - 1), ',');
+  const std::vector<std::string> dims =
+      SplitFields(shape_text.substr(open + 1, close - open - 1), ',');
   std::vector<long long> shape;
   for (const std::string& d : dims) {
     if (d.empty()) continue;
@@ -173,12 +178,17 @@ cv::Mat ReadNpyDepth(const fs::path& path) {
   const int rows = static_cast<int>(shape[0]);
   const int cols = static_cast<int>(shape[1]);
   size_t elem = 0;
-  if (descr == "<f4") elem = 4;
-  else if (descr == "<f8") elem = 8;
-  else if (descr == "<u2") elem = 2;
-  else throw InputError(p, "header", "expected dtype <f4, <f8 or <u2, got " + descr);
+  if (descr == "<f4")
+    elem = 4;
+  else if (descr == "<f8")
+    elem = 8;
+  else if (descr == "<u2")
+    elem = 2;
+  else
+    throw InputError(p, "header", "expected dtype <f4, <f8 or <u2, got " + descr);
   if (data_start + elem * rows * cols > bytes.size()) {
-    throw InputError(p, "", "expected " + std::to_string(rows * cols) + " values, file is truncated");
+    throw InputError(p, "",
+                     "expected " + std::to_string(rows * cols) + " values, file is truncated");
   }
   cv::Mat depth_mm(rows, cols, CV_16UC1);
   const unsigned char* data = bytes.data() + data_start;

@@ -32,9 +32,8 @@ void ExpectInputError(Fn fn, const fs::path& path, const std::string& fragment) 
 }
 
 TEST(CameraIntrinsics, ReadsStrayFixtureColumnMajor) {
-  const CameraIntrinsics in =
-      ReadCameraIntrinsics(testing::TestDataDir() / "stray-format-fixtures" / "cli-scene1" /
-                           "camera_intrinsics.json");
+  const CameraIntrinsics in = ReadCameraIntrinsics(
+      testing::TestDataDir() / "stray-format-fixtures" / "cli-scene1" / "camera_intrinsics.json");
   EXPECT_EQ(in.color.width, 1920);
   EXPECT_EQ(in.color.height, 1440);
   EXPECT_DOUBLE_EQ(in.color.fx, 1454.5311);
@@ -96,8 +95,9 @@ TEST(FramesCsv, RoundTrip) {
     EXPECT_EQ(back[i].frame, frames[i].frame);
     EXPECT_EQ(back[i].timestamp, frames[i].timestamp);
     EXPECT_EQ(back[i].world_from_camera.translation, frames[i].world_from_camera.translation);
-    EXPECT_LT(back[i].world_from_camera.rotation.angularDistance(frames[i].world_from_camera.rotation),
-              1e-12);
+    EXPECT_LT(
+        back[i].world_from_camera.rotation.angularDistance(frames[i].world_from_camera.rotation),
+        1e-12);
   }
 }
 
@@ -112,7 +112,8 @@ TEST(FramesCsv, RejectsBadHeaderNanAndNonUnitQuaternion) {
   ExpectInputError([&] { ReadFramesCsv(p); }, p, "unit quaternion");
   WriteText(p, "timestamp,frame,x,y,z,qx,qy,qz,qw\n0,000000,0,0,inf,0,0,0,1\n");
   ExpectInputError([&] { ReadFramesCsv(p); }, p, "finite");
-  WriteText(p, "timestamp,frame,x,y,z,qx,qy,qz,qw\n0,000001,0,0,0,0,0,0,1\n0,000001,0,0,0,0,0,0,1\n");
+  WriteText(p,
+            "timestamp,frame,x,y,z,qx,qy,qz,qw\n0,000001,0,0,0,0,0,0,1\n0,000001,0,0,0,0,0,0,1\n");
   ExpectInputError([&] { ReadFramesCsv(p); }, p, "increasing");
   WriteText(p, "timestamp,frame,x,y,z,qx,qy,qz,qw\n0,000001,0,0,0,0,0,1\n");
   ExpectInputError([&] { ReadFramesCsv(p); }, p, "9 fields");
@@ -148,9 +149,9 @@ TEST(TrajectoryLog, ReadsStrayFixtureAndRoundTrips) {
   const std::vector<Rigid3d> poses = ReadTrajectoryLog(fixture);
   EXPECT_EQ(poses.size(), 2u);
   EXPECT_NEAR(poses[1].translation.x(), 0.002136021, 1e-12);
-  const std::vector<Rigid3d> big = ReadTrajectoryLog(
-      testing::TestDataDir() / "stray-format-fixtures" / "annotation-tool-dataset" / "scene" /
-      "trajectory.log");
+  const std::vector<Rigid3d> big =
+      ReadTrajectoryLog(testing::TestDataDir() / "stray-format-fixtures" /
+                        "annotation-tool-dataset" / "scene" / "trajectory.log");
   EXPECT_EQ(big.size(), 474u);
   TempDir dir;
   WriteTrajectoryLog(dir / "t.log", big);
@@ -224,7 +225,8 @@ TEST(Annotations, RejectsBadBoxesAndNormalisesQuaternions) {
   ExpectInputError([&] { ReadAnnotations(p); }, p, "bounding_boxes[0].dimensions");
   WriteText(p, R"({"bounding_boxes": [{"position": [0, 0, 0], "dimensions": [1, 1, 1]}]})");
   ExpectInputError([&] { ReadAnnotations(p); }, p, "class_id");
-  WriteText(p, R"({"bounding_boxes": [{"class_id": 0, "position": [0, 0], "dimensions": [1, 1, 1]}]})");
+  WriteText(
+      p, R"({"bounding_boxes": [{"class_id": 0, "position": [0, 0], "dimensions": [1, 1, 1]}]})");
   ExpectInputError([&] { ReadAnnotations(p); }, p, "position");
   WriteText(p, R"({"bounding_boxes": [{"class_id": 0, "position": [0, 0, 0],
       "orientation": {"w": 2, "x": 0, "y": 0, "z": 0}, "dimensions": [1, 1, 1]}]})");

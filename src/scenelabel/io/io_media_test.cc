@@ -2,7 +2,6 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-
 #include <opencv2/imgcodecs.hpp>
 
 #include "scenelabel/io/image_io.h"
@@ -49,7 +48,8 @@ TEST(ImageIo, CorruptPngNamesTheFile) {
 
 TEST(ImageIo, NpyDepthInMetresAndMillimetres) {
   TempDir dir;
-  auto write_npy = [&](const fs::path& p, const std::string& descr, const void* data, size_t bytes) {
+  auto write_npy = [&](const fs::path& p, const std::string& descr, const void* data,
+                       size_t bytes) {
     std::string header = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': (2, 3), }";
     while ((10 + header.size() + 1) % 64 != 0) header += ' ';
     header += '\n';

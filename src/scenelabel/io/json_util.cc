@@ -68,9 +68,9 @@ int RequireInt(const nlohmann::json& value, const std::string& field,
 std::vector<double> RequireNumbers(const nlohmann::json& value, size_t count,
                                    const std::string& field, const std::filesystem::path& path) {
   if (!value.is_array() || value.size() != count) {
-    throw InputError(path.string(), "field '" + field + "'",
-                     "expected an array of " + std::to_string(count) + " numbers, got " +
-                         DescribeJson(value));
+    throw InputError(
+        path.string(), "field '" + field + "'",
+        "expected an array of " + std::to_string(count) + " numbers, got " + DescribeJson(value));
   }
   std::vector<double> out;
   out.reserve(count);

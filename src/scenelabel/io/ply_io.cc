@@ -5,7 +5,6 @@
 #include <open3d/io/PointCloudIO.h>
 #include <open3d/io/TriangleMeshIO.h>
 #include <open3d/utility/Logging.h>
-
 #include <unistd.h>
 
 #include "scenelabel/util/error.h"
@@ -63,8 +62,8 @@ Mesh ReadMesh(const fs::path& path) {
   mesh.triangles.assign(o3d.triangles_.begin(), o3d.triangles_.end());
   for (const Eigen::Vector3i& t : mesh.triangles) {
     if ((t.array() < 0).any() || (t.array() >= static_cast<int>(mesh.vertices.size())).any()) {
-      throw InputError(path.string(), "faces", "expected vertex indices below " +
-                                                   std::to_string(mesh.vertices.size()));
+      throw InputError(path.string(), "faces",
+                       "expected vertex indices below " + std::to_string(mesh.vertices.size()));
     }
   }
   return mesh;

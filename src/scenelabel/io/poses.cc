@@ -83,8 +83,9 @@ std::vector<FrameRecord> ReadFramesCsv(const std::filesystem::path& path) {
     }
     record.frame = static_cast<int>(*frame);
     if (!frames.empty() && record.frame <= frames.back().frame) {
-      throw InputError(p, where, "expected increasing frame indices, got " + fields[1] +
-                                     " after " + std::to_string(frames.back().frame));
+      throw InputError(p, where,
+                       "expected increasing frame indices, got " + fields[1] + " after " +
+                           std::to_string(frames.back().frame));
     }
     record.world_from_camera = ParsePoseFields(fields, 2, p, where);
     frames.push_back(record);
@@ -106,14 +107,13 @@ std::vector<FrameRecord> ReadStrayOdometry(const std::filesystem::path& path, do
   const std::string p = path.string();
   if (lines.empty()) throw InputError(p, "", "expected an odometry header, got an empty file");
   const std::vector<std::string> header = SplitFields(lines[0], ',');
-  const std::vector<std::string> kNew = {"timestamp", "frame", "x", "y", "z", "qx", "qy", "qz",
-                                         "qw"};
+  const std::vector<std::string> kNew = {"timestamp", "frame", "x",  "y", "z",
+                                         "qx",        "qy",    "qz", "qw"};
   const std::vector<std::string> kOld = {"x", "y", "z", "qx", "qy", "qz", "qw"};
   bool with_frame = false;
   if (header.size() >= kNew.size() && std::equal(kNew.begin(), kNew.end(), header.begin())) {
     with_frame = true;
-  } else if (header.size() >= kOld.size() &&
-             std::equal(kOld.begin(), kOld.end(), header.begin())) {
+  } else if (header.size() >= kOld.size() && std::equal(kOld.begin(), kOld.end(), header.begin())) {
     with_frame = false;
   } else {
     throw InputError(p, "line 1",
@@ -128,8 +128,9 @@ std::vector<FrameRecord> ReadStrayOdometry(const std::filesystem::path& path, do
     const std::string where = "line " + std::to_string(i + 1);
     const std::vector<std::string> fields = SplitFields(lines[i], ',');
     if (fields.size() != columns) {
-      throw InputError(p, where, "expected " + std::to_string(columns) + " fields, got " +
-                                     std::to_string(fields.size()));
+      throw InputError(
+          p, where,
+          "expected " + std::to_string(columns) + " fields, got " + std::to_string(fields.size()));
     }
     FrameRecord record;
     if (with_frame) {
@@ -144,9 +145,9 @@ std::vector<FrameRecord> ReadStrayOdometry(const std::filesystem::path& path, do
       record.timestamp = fps > 0 ? record.frame / fps : record.frame;
     }
     if (!frames.empty() && record.frame <= frames.back().frame) {
-      throw InputError(p, where, "expected increasing frame indices, got " +
-                                     std::to_string(record.frame) + " after " +
-                                     std::to_string(frames.back().frame));
+      throw InputError(p, where,
+                       "expected increasing frame indices, got " + std::to_string(record.frame) +
+                           " after " + std::to_string(frames.back().frame));
     }
     record.world_from_camera = ParsePoseFields(fields, with_frame ? 2 : 0, p, where);
     frames.push_back(record);
@@ -170,8 +171,8 @@ Rigid3d ParsePoseMatrix(const std::vector<double>& v, const std::string& path,
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 4; ++c) {
       if (!std::isfinite(v[r * 4 + c])) {
-        throw InputError(path, where, "expected finite matrix entries, got " +
-                                          FormatDouble(v[r * 4 + c]));
+        throw InputError(path, where,
+                         "expected finite matrix entries, got " + FormatDouble(v[r * 4 + c]));
       }
       m(r, c) = v[r * 4 + c];
     }
@@ -181,9 +182,9 @@ Rigid3d ParsePoseMatrix(const std::vector<double>& v, const std::string& path,
   }
   const double error = RotationError(m.topLeftCorner<3, 3>());
   if (error > 1e-3) {
-    throw InputError(path, where,
-                     "expected a rotation in the top-left 3x3, got one off by " +
-                         FormatDouble(error));
+    throw InputError(
+        path, where,
+        "expected a rotation in the top-left 3x3, got one off by " + FormatDouble(error));
   }
   return Rigid3d::FromMatrix(m);
 }
@@ -218,15 +219,16 @@ std::vector<Rigid3d> ReadTrajectoryLog(const std::filesystem::path& path) {
       for (const std::string& f : fields) {
         const std::optional<double> x = ParseDouble(f);
         if (!x) {
-          throw InputError(p, "line " + std::to_string(i + 1), "expected a number, got '" + f + "'");
+          throw InputError(p, "line " + std::to_string(i + 1),
+                           "expected a number, got '" + f + "'");
         }
         values.push_back(*x);
       }
       ++i;
     }
-    poses.push_back(ParsePoseMatrix(values, p, "pose " + std::to_string(poses.size()) +
-                                                   " (line " + std::to_string(header_line + 1) +
-                                                   ")"));
+    poses.push_back(ParsePoseMatrix(values, p,
+                                    "pose " + std::to_string(poses.size()) + " (line " +
+                                        std::to_string(header_line + 1) + ")"));
   }
   return poses;
 }
@@ -255,8 +257,9 @@ std::vector<StampedPose> ReadTumTrajectory(const std::filesystem::path& path) {
     const std::string where = "line " + std::to_string(i + 1);
     const std::vector<std::string> fields = SplitWhitespace(line);
     if (fields.size() != 8) {
-      throw InputError(p, where, "expected 'timestamp tx ty tz qx qy qz qw', got " +
-                                     std::to_string(fields.size()) + " fields");
+      throw InputError(p, where,
+                       "expected 'timestamp tx ty tz qx qy qz qw', got " +
+                           std::to_string(fields.size()) + " fields");
     }
     StampedPose pose;
     pose.timestamp = FiniteField(fields[0], "timestamp", p, where);

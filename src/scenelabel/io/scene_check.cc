@@ -40,13 +40,15 @@ void CheckFolderMatchesFrames(const fs::path& dir, const std::string& extension,
     if (stems.erase(stem) == 0) missing.push_back(stem + extension);
   }
   if (!missing.empty()) {
-    throw InputError(dir.string(), "", "expected a file for every row of " + frames_csv.string() +
-                                           ", missing " + FirstFew(missing));
+    throw InputError(dir.string(), "",
+                     "expected a file for every row of " + frames_csv.string() + ", missing " +
+                         FirstFew(missing));
   }
   if (!stems.empty()) {
     const std::vector<std::string> extra(stems.begin(), stems.end());
-    throw InputError(dir.string(), "", "expected only files listed in " + frames_csv.string() +
-                                           ", got extra " + FirstFew(extra));
+    throw InputError(
+        dir.string(), "",
+        "expected only files listed in " + frames_csv.string() + ", got extra " + FirstFew(extra));
   }
 }
 
@@ -59,7 +61,8 @@ SceneSummary CheckScene(const fs::path& scene, const SceneCheckOptions& options)
   summary.root = scene;
   const CameraIntrinsics intrinsics = ReadCameraIntrinsics(layout.Intrinsics());
   const std::vector<FrameRecord> frames = ReadFramesCsv(layout.FramesCsv());
-  if (frames.empty()) throw InputError(layout.FramesCsv().string(), "", "expected at least one frame");
+  if (frames.empty())
+    throw InputError(layout.FramesCsv().string(), "", "expected at least one frame");
   summary.num_frames = static_cast<int>(frames.size());
   summary.duration_s = frames.back().timestamp - frames.front().timestamp;
   for (size_t i = 1; i < frames.size(); ++i) {
@@ -85,8 +88,8 @@ SceneSummary CheckScene(const fs::path& scene, const SceneCheckOptions& options)
         throw InputError(path.string(), "",
                          "expected " + std::to_string(intrinsics.color.width) + "x" +
                              std::to_string(intrinsics.color.height) + " as in " +
-                             layout.Intrinsics().string() + ", got " +
-                             std::to_string(size.width) + "x" + std::to_string(size.height));
+                             layout.Intrinsics().string() + ", got " + std::to_string(size.width) +
+                             "x" + std::to_string(size.height));
       }
     }
     summary.color_width = intrinsics.color.width;

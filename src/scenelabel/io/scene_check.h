@@ -23,7 +23,7 @@ struct SceneSummary {
   int num_boxes = 0;
   double path_length_m = 0.0;  // along frames.csv poses
   double duration_s = 0.0;
-  std::string pose_source;     // from capture.json, "unknown" without it
+  std::string pose_source;  // from capture.json, "unknown" without it
   std::vector<std::string> warnings;
 };
 

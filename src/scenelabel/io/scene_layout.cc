@@ -22,18 +22,22 @@ CaptureInfo ReadCaptureInfo(const std::filesystem::path& path) {
   CaptureInfo info;
   auto string_field = [&](const char* key) {
     const nlohmann::json& v = RequireField(json, key, path);
-    if (!v.is_string()) throw InputError(path.string(), std::string("field '") + key + "'",
-                                         "expected a string");
+    if (!v.is_string())
+      throw InputError(path.string(), std::string("field '") + key + "'", "expected a string");
     return v.get<std::string>();
   };
   info.source_format = string_field("source_format");
   info.source_path = json.value("source_path", "");
   const std::string pose = string_field("pose_source");
-  if (pose == "odometry") info.pose_source = PoseSource::kOdometry;
-  else if (pose == "ground_truth") info.pose_source = PoseSource::kGroundTruth;
-  else if (pose == "none") info.pose_source = PoseSource::kNone;
-  else throw InputError(path.string(), "field 'pose_source'",
-                        "expected odometry, ground_truth or none, got '" + pose + "'");
+  if (pose == "odometry")
+    info.pose_source = PoseSource::kOdometry;
+  else if (pose == "ground_truth")
+    info.pose_source = PoseSource::kGroundTruth;
+  else if (pose == "none")
+    info.pose_source = PoseSource::kNone;
+  else
+    throw InputError(path.string(), "field 'pose_source'",
+                     "expected odometry, ground_truth or none, got '" + pose + "'");
   info.gravity_aligned = json.value("gravity_aligned", false);
   info.has_color = json.value("has_color", true);
   info.every = json.value("every", 1);

@@ -15,8 +15,9 @@ Eigen::Matrix3d ReadCameraMatrixCsv(const std::filesystem::path& path) {
     if (!Trim(line).empty()) rows.push_back(line);
   }
   if (rows.size() != 3) {
-    throw InputError(p, "", "expected a 3x3 camera matrix (3 lines), got " +
-                                std::to_string(rows.size()) + " lines");
+    throw InputError(
+        p, "",
+        "expected a 3x3 camera matrix (3 lines), got " + std::to_string(rows.size()) + " lines");
   }
   Eigen::Matrix3d k;
   for (int r = 0; r < 3; ++r) {
@@ -45,8 +46,8 @@ Eigen::Matrix3d ReadCameraMatrixCsv(const std::filesystem::path& path) {
 void WriteCameraMatrixCsv(const std::filesystem::path& path, const Eigen::Matrix3d& k) {
   std::string out;
   for (int r = 0; r < 3; ++r) {
-    out += FormatDouble(k(r, 0)) + ", " + FormatDouble(k(r, 1)) + ", " + FormatDouble(k(r, 2)) +
-           "\n";
+    out +=
+        FormatDouble(k(r, 0)) + ", " + FormatDouble(k(r, 1)) + ", " + FormatDouble(k(r, 2)) + "\n";
   }
   WriteFileAtomic(path, out);
 }

@@ -1,10 +1,9 @@
 // Files of a raw Stray Scanner capture (FORMATS.md §1) other than the pose file (poses.h).
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace scenelabel {
 
@@ -15,7 +14,7 @@ void WriteCameraMatrixCsv(const std::filesystem::path& path, const Eigen::Matrix
 
 struct ImuSample {
   double timestamp = 0.0;
-  Eigen::Vector3d acceleration_g = Eigen::Vector3d::Zero();   // units of g, device frame
+  Eigen::Vector3d acceleration_g = Eigen::Vector3d::Zero();    // units of g, device frame
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  // rad/s, device frame
 };
 // imu.csv: "timestamp, a_x, a_y, a_z, alpha_x, alpha_y, alpha_z".

@@ -72,7 +72,8 @@ struct VideoReader::Impl {
         avcodec_send_packet(codec, nullptr);
         continue;
       }
-      if (read < 0) Fail("expected the rest of the video, got a read error (" + AvError(read) + ")");
+      if (read < 0)
+        Fail("expected the rest of the video, got a read error (" + AvError(read) + ")");
       if (packet->stream_index == stream_index) {
         const int sent = avcodec_send_packet(codec, packet);
         av_packet_unref(packet);
@@ -95,8 +96,9 @@ VideoReader::VideoReader(const fs::path& path, const Options& options)
   int rc = avformat_open_input(&impl_->format, impl_->path.c_str(), nullptr, nullptr);
   if (rc < 0) {
     impl_->format = nullptr;
-    throw InputError(impl_->path, "", "expected an MP4 video, got a file FFmpeg cannot open (" +
-                                          AvError(rc) + "; truncated or not a video)");
+    throw InputError(impl_->path, "",
+                     "expected an MP4 video, got a file FFmpeg cannot open (" + AvError(rc) +
+                         "; truncated or not a video)");
   }
   rc = avformat_find_stream_info(impl_->format, nullptr);
   if (rc < 0) throw InputError(impl_->path, "", "expected a video stream, got " + AvError(rc));
@@ -107,8 +109,9 @@ VideoReader::VideoReader(const fs::path& path, const Options& options)
   }
   AVStream* stream = impl_->format->streams[impl_->stream_index];
   if (options.require_hevc && stream->codecpar->codec_id != AV_CODEC_ID_HEVC) {
-    throw InputError(impl_->path, "", std::string("expected HEVC (H.265) video, got ") +
-                                          avcodec_get_name(stream->codecpar->codec_id));
+    throw InputError(impl_->path, "",
+                     std::string("expected HEVC (H.265) video, got ") +
+                         avcodec_get_name(stream->codecpar->codec_id));
   }
   impl_->codec = avcodec_alloc_context3(decoder);
   avcodec_parameters_to_context(impl_->codec, stream->codecpar);
@@ -143,11 +146,10 @@ long long VideoReader::frames_read() const { return impl_->frames_read; }
 bool VideoReader::Read(cv::Mat* bgr) {
   if (impl_->finished || !impl_->ReceiveFrame()) return false;
   AVFrame* f = impl_->frame;
-  impl_->sws = sws_getCachedContext(impl_->sws, f->width, f->height,
-                                    static_cast<AVPixelFormat>(f->format), impl_->out_width,
-                                    impl_->out_height, AV_PIX_FMT_BGR24,
-                                    (impl_->out_width == f->width) ? SWS_POINT : SWS_AREA,
-                                    nullptr, nullptr, nullptr);
+  impl_->sws = sws_getCachedContext(
+      impl_->sws, f->width, f->height, static_cast<AVPixelFormat>(f->format), impl_->out_width,
+      impl_->out_height, AV_PIX_FMT_BGR24, (impl_->out_width == f->width) ? SWS_POINT : SWS_AREA,
+      nullptr, nullptr, nullptr);
   SL_CHECK(impl_->sws != nullptr);
   bgr->create(impl_->out_height, impl_->out_width, CV_8UC3);
   uint8_t* dst[1] = {bgr->data};

@@ -3,9 +3,8 @@
 
 #include <filesystem>
 #include <memory>
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 namespace scenelabel {
 
@@ -16,7 +15,7 @@ class VideoReader {
     bool require_hevc = true;  // Stray captures are HEVC; anything else is rejected
     int output_width = 0;      // 0 = the video's own size; else frames are resized (area filter)
     int output_height = 0;
-    int threads = 0;           // decoder threads, 0 = one per core
+    int threads = 0;  // decoder threads, 0 = one per core
   };
 
   // Opens the file and its first video stream. Throws InputError naming the file when it is
@@ -49,9 +48,9 @@ class VideoWriter {
  public:
   struct Options {
     double fps = 30.0;
-    int crf = 23;                         // x265 constant rate factor (lower = better quality)
-    std::string preset = "ultrafast";     // x265 preset
-    std::string encoder = "libx265";      // FFmpeg encoder name (tests use others)
+    int crf = 23;                      // x265 constant rate factor (lower = better quality)
+    std::string preset = "ultrafast";  // x265 preset
+    std::string encoder = "libx265";   // FFmpeg encoder name (tests use others)
   };
   VideoWriter(const std::filesystem::path& path, int width, int height, const Options& options);
   ~VideoWriter();

@@ -32,15 +32,15 @@ RayCaster::~RayCaster() = default;
 int RayCaster::AddMesh(const Mesh& mesh) {
   SL_CHECK(!impl_->committed);
   RTCGeometry geometry = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  float* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-      geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-      mesh.vertices.size()));
+  float* vertices = static_cast<float*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                              3 * sizeof(float), mesh.vertices.size()));
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
     for (int k = 0; k < 3; ++k) vertices[3 * i + k] = mesh.vertices[i][k];
   }
-  unsigned* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-      geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-      mesh.triangles.size()));
+  unsigned* indices = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), mesh.triangles.size()));
   for (size_t i = 0; i < mesh.triangles.size(); ++i) {
     for (int k = 0; k < 3; ++k) indices[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
   }
@@ -100,23 +100,25 @@ void RayCaster::Render(const PinholeCamera& camera, const Rigid3d& world_from_ca
   out->v.assign(n, 0.0f);
   const Eigen::Matrix3f rotation = world_from_camera.rotation.toRotationMatrix().cast<float>();
   const Eigen::Vector3f origin = world_from_camera.translation.cast<float>();
-  tbb::parallel_for(tbb::blocked_range<int>(0, camera.height), [&](const tbb::blocked_range<int>& rows) {
-    for (int row = rows.begin(); row < rows.end(); ++row) {
-      for (int col = 0; col < camera.width; ++col) {
-        // Ray through the pixel centre with z = 1 in the camera frame, so t is the depth z.
-        const Eigen::Vector3f dir_in_camera(static_cast<float>((col - camera.cx) / camera.fx),
-                                            static_cast<float>((row - camera.cy) / camera.fy), 1.0f);
-        const RayHit hit = Intersect(origin, rotation * dir_in_camera, 0.0f);
-        if (!hit.Valid()) continue;
-        const size_t i = out->Index(row, col);
-        out->depth[i] = hit.t;
-        out->mesh[i] = hit.mesh;
-        out->triangle[i] = hit.triangle;
-        out->u[i] = hit.u;
-        out->v[i] = hit.v;
-      }
-    }
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, camera.height), [&](const tbb::blocked_range<int>& rows) {
+        for (int row = rows.begin(); row < rows.end(); ++row) {
+          for (int col = 0; col < camera.width; ++col) {
+            // Ray through the pixel centre with z = 1 in the camera frame, so t is the depth z.
+            const Eigen::Vector3f dir_in_camera(static_cast<float>((col - camera.cx) / camera.fx),
+                                                static_cast<float>((row - camera.cy) / camera.fy),
+                                                1.0f);
+            const RayHit hit = Intersect(origin, rotation * dir_in_camera, 0.0f);
+            if (!hit.Valid()) continue;
+            const size_t i = out->Index(row, col);
+            out->depth[i] = hit.t;
+            out->mesh[i] = hit.mesh;
+            out->triangle[i] = hit.triangle;
+            out->u[i] = hit.u;
+            out->v[i] = hit.v;
+          }
+        }
+      });
 }
 
 }  // namespace scenelabel

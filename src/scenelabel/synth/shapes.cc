@@ -51,8 +51,10 @@ Mesh MakeLathe(const std::vector<Eigen::Vector2f>& profile, int segments) {
     m.vertices.emplace_back(0.0f, profile[ring].y(), 0.0f);
     for (int s = 0; s < segments; ++s) {
       const int a = ring * segments + s, b = ring * segments + (s + 1) % segments;
-      if (top) m.triangles.emplace_back(centre, a, b);
-      else m.triangles.emplace_back(centre, b, a);
+      if (top)
+        m.triangles.emplace_back(centre, a, b);
+      else
+        m.triangles.emplace_back(centre, b, a);
     }
   };
   cap(0, false);
@@ -61,9 +63,7 @@ Mesh MakeLathe(const std::vector<Eigen::Vector2f>& profile, int segments) {
 }
 
 Mesh MakeSuperellipsoid(const Eigen::Vector3f& radii, float exponent, int segments) {
-  auto signed_pow = [](float v, float e) {
-    return std::copysign(std::pow(std::abs(v), e), v);
-  };
+  auto signed_pow = [](float v, float e) { return std::copysign(std::pow(std::abs(v), e), v); };
   Mesh m;
   const int rings = segments / 2;
   for (int i = 0; i <= rings; ++i) {

@@ -2,9 +2,8 @@
 // base on the plane y = 0 and +y up, outward-facing counter-clockwise triangles.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "scenelabel/geometry/mesh.h"
 #include "scenelabel/geometry/rigid3d.h"

@@ -2,9 +2,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <random>
-
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/io/image_io.h"
@@ -55,7 +54,8 @@ OrientedBox LooseBox(const OrientedBox& truth, std::mt19937_64& rng, double nois
     box.dimensions[k] = truth.dimensions[k] * 1.08 + 0.04 + noise * 0.02 * u(rng);
   }
   const double yaw = noise * 3.0 * M_PI / 180.0 * u(rng);
-  box.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY())) * truth.rotation;
+  box.rotation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY())) * truth.rotation;
   box.center.x() += noise * 0.012 * u(rng);
   box.center.z() += noise * 0.012 * u(rng);
   const double floor_y = truth.center.y() - truth.dimensions.y() / 2;
@@ -89,7 +89,8 @@ void WriteTruthFiles(const fs::path& root, const SynthWorld& world, const Rigid3
     box.class_id = object.class_id;
     box.box = TransformBox(arkit_from_floor, object.true_box);
     truth.boxes.push_back(box);
-    box.box = TransformBox(arkit_from_floor, LooseBox(object.true_box, rng, std::max(options.noise, 0.3)));
+    box.box = TransformBox(arkit_from_floor,
+                           LooseBox(object.true_box, rng, std::max(options.noise, 0.3)));
     loose.boxes.push_back(box);
   }
   for (size_t id = 0; id < SynthClassNames().size(); ++id) {

@@ -17,8 +17,8 @@ namespace scenelabel {
 struct SynthOptions {
   uint64_t seed = 0;
   int frames = 300;
-  int objects = 5;             // 1..12; the first five are one of each class
-  double noise = 1.0;          // scales depth noise and odometry drift; 0 = exact data
+  int objects = 5;     // 1..12; the first five are one of each class
+  double noise = 1.0;  // scales depth noise and odometry drift; 0 = exact data
   int color_width = 1920;
   int color_height = 1440;
   int depth_width = 256;

@@ -83,8 +83,10 @@ void SynthRenderer::RenderDepth(const PinholeCamera& camera, const Rigid3d& worl
         // much more across an occluding edge: that is where the sensor is unsure.
         const double spread = hi - lo;
         const double slanted = 0.02 + 0.015 * z * z;
-        if (noise > 0 && spread > 2 * slanted) conf = 0;
-        else if (spread > slanted || z > 3.5) conf = 1;
+        if (noise > 0 && spread > 2 * slanted)
+          conf = 0;
+        else if (spread > slanted || z > 3.5)
+          conf = 1;
         z += noise * (0.0015 + 0.0025 * z) * gauss(rng);
         // Rare dropouts, as on dark or shiny surfaces.
         if (noise > 0 && uniform(rng) < 0.003 * noise) {

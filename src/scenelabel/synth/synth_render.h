@@ -3,9 +3,8 @@
 #pragma once
 
 #include <cstdint>
-#include <vector>
-
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "scenelabel/geometry/pinhole_camera.h"
 #include "scenelabel/geometry/rigid3d.h"

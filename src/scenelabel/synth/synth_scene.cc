@@ -54,9 +54,8 @@ Mesh BuildObjectMesh(int class_id, std::mt19937_64& rng, Vec3* size) {
     }
     case 1: {  // bottle: body, shoulder, neck
       const float r = 0.035f + 0.012f * u(rng), h = 0.2f + 0.06f * u(rng), rn = 0.013f;
-      std::vector<Eigen::Vector2f> profile = {{r, 0.0f},        {r, h},
-                                              {0.6f * r, h + 0.03f}, {rn, h + 0.05f},
-                                              {rn, h + 0.1f}};
+      std::vector<Eigen::Vector2f> profile = {
+          {r, 0.0f}, {r, h}, {0.6f * r, h + 0.03f}, {rn, h + 0.05f}, {rn, h + 0.1f}};
       *size = Vec3(2 * r, h + 0.1f, 2 * r);
       return MakeLathe(profile, 32);
     }
@@ -118,12 +117,12 @@ void AddRoom(SynthWorld* world, std::mt19937_64& rng) {
     Material wall = RandomMaterial(rng);
     wall.base_color = 0.5f * wall.base_color + Vec3(0.35f, 0.35f, 0.35f);
     const float a = static_cast<float>(M_PI) / 2 * k;
-    const Vec3 n(std::cos(a), 0, std::sin(a));       // wall position direction
-    const Vec3 t(-std::sin(a), 0, std::cos(a));      // along the wall
+    const Vec3 n(std::cos(a), 0, std::sin(a));   // wall position direction
+    const Vec3 t(-std::sin(a), 0, std::cos(a));  // along the wall
     const Vec3 c = s * n;
-    world->surfaces.push_back({quad(c - s * t, c + s * t, c + s * t + Vec3(0, h, 0),
-                                    c - s * t + Vec3(0, h, 0)),
-                               wall, 0});
+    world->surfaces.push_back(
+        {quad(c - s * t, c + s * t, c + s * t + Vec3(0, h, 0), c - s * t + Vec3(0, h, 0)), wall,
+         0});
   }
   Material ceiling;
   ceiling.base_color = Vec3(0.85f, 0.85f, 0.82f);
@@ -163,7 +162,8 @@ SynthWorld BuildSynthWorld(const SynthWorldOptions& options) {
       x = r * std::cos(a);
       z = r * std::sin(a);
       bool free = true;
-      for (const Placement& p : placed) free = free && std::hypot(p.x - x, p.z - z) > p.radius + radius;
+      for (const Placement& p : placed)
+        free = free && std::hypot(p.x - x, p.z - z) > p.radius + radius;
       if (free) break;
     }
     placed.push_back({x, z, radius});

@@ -2,11 +2,10 @@
 // its floor. Built in a floor frame (y up, floor at y = 0, objects around the origin).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "scenelabel/geometry/mesh.h"
 #include "scenelabel/geometry/oriented_box.h"
@@ -22,9 +21,9 @@ struct Material {
 };
 
 struct SynthSurface {
-  Mesh mesh;          // in the floor frame
+  Mesh mesh;  // in the floor frame
   Material material;
-  int instance = 0;   // 0 = background (room), k = k-th object (1-based)
+  int instance = 0;  // 0 = background (room), k = k-th object (1-based)
 };
 
 struct SynthObject {

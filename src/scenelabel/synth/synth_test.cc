@@ -1,3 +1,5 @@
+#include "scenelabel/synth/synth.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/stray_capture.h"
-#include "scenelabel/synth/synth.h"
 #include "scenelabel/synth/synth_render.h"
 #include "scenelabel/synth/synth_scene.h"
 #include "scenelabel/synth/synth_trajectory.h"
@@ -61,11 +62,13 @@ TEST(SynthTrajectory, VioDriftGivesCentimetresOfError) {
   options.seed = 2;
   const std::vector<Rigid3d> truth = MakeHandheldTrajectory(options);
   double walked = 0;
-  for (size_t i = 1; i < truth.size(); ++i) walked += (truth[i].translation - truth[i - 1].translation).norm();
+  for (size_t i = 1; i < truth.size(); ++i)
+    walked += (truth[i].translation - truth[i - 1].translation).norm();
   EXPECT_NEAR(walked, 4.5, 0.6);
   const std::vector<Rigid3d> odometry = AddVioDrift(truth, {});
   double sum = 0;
-  for (size_t i = 0; i < truth.size(); ++i) sum += (odometry[i].translation - truth[i].translation).squaredNorm();
+  for (size_t i = 0; i < truth.size(); ++i)
+    sum += (odometry[i].translation - truth[i].translation).squaredNorm();
   const double ate = std::sqrt(sum / truth.size());
   EXPECT_GT(ate, 0.01);
   EXPECT_LT(ate, 0.1);

@@ -42,7 +42,8 @@ std::vector<Rigid3d> MakeHandheldTrajectory(const TrajectoryOptions& o) {
     Rigid3d pose = LookAt(eye, target);
     // A little roll, as hands do.
     const double roll = 0.04 * std::sin(2 * M_PI * 0.9 * s + phase[3]);
-    pose.rotation = pose.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()));
+    pose.rotation =
+        pose.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()));
     poses.push_back(pose);
   }
   return poses;
@@ -53,8 +54,8 @@ std::vector<Rigid3d> AddVioDrift(const std::vector<Rigid3d>& truth, const DriftO
   std::normal_distribution<double> n(0.0, 1.0);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double scale = 1.0 + (u(rng) < 0.5 ? -1.0 : 1.0) * o.scale_error * (0.7 + 0.6 * u(rng));
-  const double yaw_rate = (u(rng) < 0.5 ? -1.0 : 1.0) * o.yaw_drift_deg_per_m * (0.7 + 0.6 * u(rng)) *
-                          M_PI / 180.0;
+  const double yaw_rate =
+      (u(rng) < 0.5 ? -1.0 : 1.0) * o.yaw_drift_deg_per_m * (0.7 + 0.6 * u(rng)) * M_PI / 180.0;
   std::vector<Rigid3d> out;
   out.reserve(truth.size());
   if (truth.empty()) return out;
@@ -65,8 +66,8 @@ std::vector<Rigid3d> AddVioDrift(const std::vector<Rigid3d>& truth, const DriftO
     const Eigen::Vector3d step = truth[i].translation - truth[i - 1].translation;
     walked += step.norm();
     const Eigen::AngleAxisd drift(yaw_rate * walked, Eigen::Vector3d::UnitY());
-    position += scale * (drift * step) +
-                o.position_noise_m * Eigen::Vector3d(n(rng), 0.3 * n(rng), n(rng));
+    position +=
+        scale * (drift * step) + o.position_noise_m * Eigen::Vector3d(n(rng), 0.3 * n(rng), n(rng));
     out.emplace_back(Eigen::Quaterniond(drift) * truth[i].rotation, position);
   }
   return out;

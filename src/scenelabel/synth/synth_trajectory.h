@@ -13,8 +13,8 @@ struct TrajectoryOptions {
   uint64_t seed = 0;
   int frames = 300;
   double fps = 30.0;
-  double path_length_m = 4.5;   // walked along the arc
-  double radius_m = 1.35;       // distance from the object cluster
+  double path_length_m = 4.5;  // walked along the arc
+  double radius_m = 1.35;      // distance from the object cluster
   double eye_height_m = 1.25;
 };
 
@@ -23,9 +23,9 @@ std::vector<Rigid3d> MakeHandheldTrajectory(const TrajectoryOptions& options);
 
 struct DriftOptions {
   uint64_t seed = 0;
-  double scale_error = 0.01;        // relative; its sign is drawn at random
-  double yaw_drift_deg_per_m = 0.5; // about gravity, accumulating with distance walked
-  double position_noise_m = 0.0002; // random walk per frame
+  double scale_error = 0.01;         // relative; its sign is drawn at random
+  double yaw_drift_deg_per_m = 0.5;  // about gravity, accumulating with distance walked
+  double position_noise_m = 0.0002;  // random walk per frame
 };
 
 // Phone-odometry-like poses: the increments of the true poses, scaled and rotated about gravity

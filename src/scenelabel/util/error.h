@@ -38,11 +38,11 @@ namespace internal {
 }  // namespace scenelabel
 
 // SL_CHECK(cond) and SL_CHECK_MSG(cond, "detail") throw InternalError with file:line.
-#define SL_CHECK(cond)                                                               \
-  do {                                                                               \
+#define SL_CHECK(cond)                                                                     \
+  do {                                                                                     \
     if (!(cond)) ::scenelabel::internal::ThrowCheckFailure(__FILE__, __LINE__, #cond, ""); \
   } while (0)
-#define SL_CHECK_MSG(cond, detail)                                                       \
-  do {                                                                                   \
+#define SL_CHECK_MSG(cond, detail)                                                             \
+  do {                                                                                         \
     if (!(cond)) ::scenelabel::internal::ThrowCheckFailure(__FILE__, __LINE__, #cond, detail); \
   } while (0)

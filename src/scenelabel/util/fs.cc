@@ -54,12 +54,11 @@ void WriteFileAtomic(const fs::path& path, const std::string& content, bool keep
   ::close(fd);
   std::error_code ec;
   if (keep_backup && fs::exists(path)) {
-    fs::copy_file(path, fs::path(path.string() + ".bak"), fs::copy_options::overwrite_existing,
-                  ec);
+    fs::copy_file(path, fs::path(path.string() + ".bak"), fs::copy_options::overwrite_existing, ec);
     if (ec) {
       ::unlink(temp.c_str());
-      throw InputError(path.string() + ".bak", "", "cannot keep the previous version: " +
-                                                       ec.message());
+      throw InputError(path.string() + ".bak", "",
+                       "cannot keep the previous version: " + ec.message());
     }
   }
   fs::rename(temp, path, ec);
