@@ -27,7 +27,7 @@ run_ffmpeg() {
 seconds() { local s=$(date +%s.%N); "$@"; echo "$(date +%s.%N) - $s" | bc -l; }
 
 # Alternate the two, three times each, and keep the best of each (least disturbed) run.
-best_import=1e9; best_ffmpeg=1e9
+best_import=1000000; best_ffmpeg=1000000
 for round in 1 2 3; do
   t=$(seconds run_import); best_import=$(echo "if ($t < $best_import) $t else $best_import" | bc -l)
   t=$(seconds run_ffmpeg); best_ffmpeg=$(echo "if ($t < $best_ffmpeg) $t else $best_ffmpeg" | bc -l)

@@ -58,6 +58,16 @@ json Strip(const json& item, std::initializer_list<const char*> keys) {
   return extra;
 }
 
+// An output item: the unknown fields read with it plus the class under both dialect keys.
+json ItemWithClass(const json& extra, int class_id) {
+  json item = extra.is_object() ? extra : json::object();
+  item["class_id"] = class_id;
+  item["instance_id"] = class_id;
+  return item;
+}
+
+json Vec3Json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
 json OrientationJson(const Eigen::Quaterniond& q) {
   return json{{"w", q.w()}, {"x", q.x()}, {"y", q.y()}, {"z", q.z()}};
 }
@@ -134,28 +144,22 @@ json AnnotationsToJson(const Annotations& a) {
   json root = a.extra.is_object() ? a.extra : json::object();
   json boxes = json::array();
   for (const BoxAnnotation& b : a.boxes) {
-    json item = b.extra.is_object() ? b.extra : json::object();
-    item["class_id"] = b.class_id;
-    item["instance_id"] = b.class_id;
-    item["position"] = {b.box.center.x(), b.box.center.y(), b.box.center.z()};
+    json item = ItemWithClass(b.extra, b.class_id);
+    item["position"] = Vec3Json(b.box.center);
     item["orientation"] = OrientationJson(b.box.rotation);
-    item["dimensions"] = {b.box.dimensions.x(), b.box.dimensions.y(), b.box.dimensions.z()};
+    item["dimensions"] = Vec3Json(b.box.dimensions);
     boxes.push_back(std::move(item));
   }
   json keypoints = json::array();
   for (const KeypointAnnotation& k : a.keypoints) {
-    json item = k.extra.is_object() ? k.extra : json::object();
-    item["class_id"] = k.class_id;
-    item["instance_id"] = k.class_id;
-    item["position"] = {k.position.x(), k.position.y(), k.position.z()};
+    json item = ItemWithClass(k.extra, k.class_id);
+    item["position"] = Vec3Json(k.position);
     keypoints.push_back(std::move(item));
   }
   json rectangles = json::array();
   for (const RectangleAnnotation& r : a.rectangles) {
-    json item = r.extra.is_object() ? r.extra : json::object();
-    item["class_id"] = r.class_id;
-    item["instance_id"] = r.class_id;
-    item["center"] = {r.center.x(), r.center.y(), r.center.z()};
+    json item = ItemWithClass(r.extra, r.class_id);
+    item["center"] = Vec3Json(r.center);
     item["orientation"] = OrientationJson(r.rotation);
     item["size"] = {r.size.x(), r.size.y()};
     rectangles.push_back(std::move(item));
@@ -225,11 +229,9 @@ json MetadataToJson(const DatasetMetadata& m) {
   json root = m.extra.is_object() ? m.extra : json::object();
   json instances = json::array();
   for (const ClassInfo& c : m.classes) {
-    json item = c.extra.is_object() ? c.extra : json::object();
-    item["instance_id"] = c.class_id;
-    item["class_id"] = c.class_id;
+    json item = ItemWithClass(c.extra, c.class_id);
     item["name"] = c.name;
-    item["size"] = {c.size.x(), c.size.y(), c.size.z()};
+    item["size"] = Vec3Json(c.size);
     instances.push_back(std::move(item));
   }
   root["num_classes"] = static_cast<int>(m.classes.size());
