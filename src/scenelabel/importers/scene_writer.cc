@@ -52,13 +52,13 @@ void SceneWriter::Finish(const std::vector<FrameRecord>& frames, const CameraInt
 }
 
 void SceneWriter::CopyCaptureExtras(const fs::path& capture,
-                                    const std::vector<FrameRecord>& kept) const {
+                                    const std::vector<FrameRecord>& kept) {
   if (fs::exists(capture / "annotations.json")) {
     WriteAnnotations(layout_.Annotations(), ReadAnnotations(capture / "annotations.json"));
   }
   if (fs::exists(capture / "metadata.json")) {
     ReadMetadata(capture / "metadata.json");  // validate before the scene is committed
-    const_cast<SceneWriter*>(this)->metadata_source_ = capture / "metadata.json";
+    metadata_source_ = capture / "metadata.json";
   }
   const fs::path truth = capture / "ground_truth";
   if (!fs::is_directory(truth)) return;

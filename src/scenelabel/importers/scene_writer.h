@@ -34,7 +34,7 @@ class SceneWriter {
   // (validated) into the scene, and ground_truth/ with its per-frame files and frames.csv rows
   // limited to the kept frames.
   void CopyCaptureExtras(const std::filesystem::path& capture,
-                         const std::vector<FrameRecord>& kept) const;
+                         const std::vector<FrameRecord>& kept);
 
   // Writes frames.csv, camera_intrinsics.json, capture.json and (when given) ground truth poses,
   // then renames the staging folder into place.
