@@ -37,8 +37,9 @@ void ImportOptions::Validate() const {
 }
 
 std::string DetectCaptureFormat(const fs::path& capture) {
-  if (!fs::is_directory(capture))
+  if (!fs::is_directory(capture)) {
     throw InputError(capture.string(), "", "capture folder not found");
+  }
   if (LooksLikeStray(capture)) return "stray";
   if (LooksLikeTum(capture)) return "tum";
   if (LooksLikeSevenScenes(capture)) return "7scenes";
@@ -53,10 +54,11 @@ ImportResult ImportCapture(const fs::path& capture, const fs::path& dataset,
                            const ImportOptions& options) {
   options.Validate();
   const auto start = std::chrono::steady_clock::now();
+  if (!fs::is_directory(capture)) {
+    throw InputError(capture.string(), "", "capture folder not found");
+  }
   const std::string format =
       options.format == "auto" ? DetectCaptureFormat(capture) : options.format;
-  if (!fs::is_directory(capture))
-    throw InputError(capture.string(), "", "capture folder not found");
   std::string name = options.scene_name;
   if (name.empty()) name = fs::absolute(capture).lexically_normal().filename().string();
   if (name.empty())
