@@ -9,5 +9,7 @@ namespace scenelabel::cli {
 void AddImportCommand(CLI::App& app);
 void AddCheckCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
+void AddIntegrateCommand(CLI::App& app);
+void AddEvalCommand(CLI::App& app);
 
 }  // namespace scenelabel::cli

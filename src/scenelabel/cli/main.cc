@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   scenelabel::cli::AddImportCommand(app);
   scenelabel::cli::AddCheckCommand(app);
   scenelabel::cli::AddSynthCommand(app);
+  scenelabel::cli::AddIntegrateCommand(app);
+  scenelabel::cli::AddEvalCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -75,6 +75,8 @@ ImportResult ImportSevenScenes(const fs::path& capture, const fs::path& target,
   std::sort(indices.begin(), indices.end());
   FramePairImport input;
   input.info.source_format = "7scenes";
+  // Kinect v1 depth and colour of 7-Scenes are not registered: integrate registers by geometry.
+  input.info.extra["depth_color_registered"] = false;
   input.info.source_path = fs::absolute(capture).string();
   input.invalid_depth = 65535;
   input.fps = 30.0;

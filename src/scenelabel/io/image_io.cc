@@ -70,6 +70,20 @@ cv::Mat ReadColorImage(const fs::path& path, int width, int height) {
   return image;
 }
 
+cv::Mat ReadColorImageReduced(const fs::path& path, int reduction, int width, int height) {
+  int flags = cv::IMREAD_COLOR;
+  if (reduction == 2) flags = cv::IMREAD_REDUCED_COLOR_2;
+  else if (reduction == 4) flags = cv::IMREAD_REDUCED_COLOR_4;
+  else if (reduction == 8) flags = cv::IMREAD_REDUCED_COLOR_8;
+  else if (reduction != 1) throw InputError("reduction", "", "expected 1, 2, 4 or 8");
+  cv::Mat image = Decode(path, flags, "a colour image");
+  if (width > 0 && height > 0) {
+    // OpenCV rounds reduced sizes up.
+    CheckSize(path, image, (width + reduction - 1) / reduction, (height + reduction - 1) / reduction);
+  }
+  return image;
+}
+
 cv::Size ReadImageSize(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in)

@@ -19,6 +19,10 @@ cv::Mat ReadGrayPng(const std::filesystem::path& path, int expected_width = 0,
 // Any colour image OpenCV decodes, returned as 8-bit BGR.
 cv::Mat ReadColorImage(const std::filesystem::path& path, int expected_width = 0,
                        int expected_height = 0);
+// Decoded at 1/reduction of its size (1, 2, 4 or 8; JPEG decodes faster that way). width/height
+// of the full-size image, when given, are checked.
+cv::Mat ReadColorImageReduced(const std::filesystem::path& path, int reduction, int width = 0,
+                              int height = 0);
 // Only the size of an image file, from its header (JPEG and PNG), without decoding pixels.
 cv::Size ReadImageSize(const std::filesystem::path& path);
 

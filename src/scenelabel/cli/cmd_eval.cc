@@ -1,0 +1,138 @@
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "scenelabel/cli/commands.h"
+#include "scenelabel/io/camera_intrinsics.h"
+#include "scenelabel/io/ply_io.h"
+#include "scenelabel/io/scene_layout.h"
+#include "scenelabel/recon/mesh_metrics.h"
+#include "scenelabel/recon/trajectory_metrics.h"
+#include "scenelabel/util/error.h"
+
+namespace scenelabel::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+void AddTrajectory(CLI::App* eval) {
+  struct Args {
+    std::string estimated, truth;
+    TrajectoryEvalOptions options;
+    bool json = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = eval->add_subcommand(
+      "trajectory", "ATE and RPE of an estimated trajectory against ground truth");
+  cmd->add_option("estimated", args->estimated,
+                  "A scene folder, trajectory.log, frames.csv-style CSV or TUM text file")
+      ->required();
+  cmd->add_option("ground-truth", args->truth, "The same kinds of file")->required();
+  cmd->add_option("--max-time-difference", args->options.max_time_difference,
+                  "Seconds, when poses are matched by timestamp")
+      ->capture_default_str();
+  cmd->add_option("--rpe-distance", args->options.rpe_distance_m, "Segment length for RPE, metres")
+      ->capture_default_str();
+  cmd->add_option("--rpe-seconds", args->options.rpe_seconds, "Segment duration for RPE, seconds")
+      ->capture_default_str();
+  cmd->add_flag("--json", args->json, "Print the figures as JSON");
+  cmd->callback([args]() {
+    const Trajectory est = ReadTrajectory(args->estimated);
+    const Trajectory gt = ReadTrajectory(args->truth);
+    const TrajectoryMetrics m = EvaluateTrajectory(est, gt, args->options);
+    auto opt = [](const std::optional<double>& v, double scale) {
+      return v ? *v * scale : -1.0;
+    };
+    if (args->json) {
+      std::printf(
+          "{\"matched\": %d, \"association\": \"%s\", \"ate_rmse_m\": %.6f, \"ate_mean_m\": "
+          "%.6f, \"ate_max_m\": %.6f, \"ate_rigid_rmse_m\": %.6f, \"ate_sim_rmse_m\": %.6f, "
+          "\"sim_scale\": %.6f, \"path_length_m\": %.4f, \"rpe_trans_per_m\": %.6f, "
+          "\"rpe_rot_deg_per_m\": %.6f, \"rpe_trans_m_per_s\": %.6f, \"rpe_rot_deg_per_s\": "
+          "%.6f}\n",
+          m.matched, m.association.c_str(), m.ate_rmse_m, m.ate_mean_m, m.ate_max_m,
+          m.ate_rigid_rmse_m, m.ate_sim_rmse_m, m.sim_scale, m.path_length_m,
+          opt(m.rpe_trans_per_m, 1), opt(m.rpe_rot_deg_per_m, 1), opt(m.rpe_trans_m_per_s, 1),
+          opt(m.rpe_rot_deg_per_s, 1));
+      return;
+    }
+    std::printf("poses matched      %d (by %s), ground-truth path %.2f m\n", m.matched,
+                m.association.c_str(), m.path_length_m);
+    std::printf("ATE in scene frame %.2f cm RMSE (mean %.2f, max %.2f)\n", 100 * m.ate_rmse_m,
+                100 * m.ate_mean_m, 100 * m.ate_max_m);
+    std::printf("ATE after rigid    %.2f cm RMSE\n", 100 * m.ate_rigid_rmse_m);
+    std::printf("ATE after sim(3)   %.2f cm RMSE (scale %.4f)\n", 100 * m.ate_sim_rmse_m,
+                m.sim_scale);
+    if (m.rpe_trans_per_m) {
+      std::printf("RPE per metre      %.2f %% translation, %.3f deg/m rotation (%.2f m segments)\n",
+                  100 * *m.rpe_trans_per_m, *m.rpe_rot_deg_per_m, args->options.rpe_distance_m);
+    } else {
+      std::printf("RPE per metre      n/a (path shorter than %.2f m)\n", args->options.rpe_distance_m);
+    }
+    if (m.rpe_trans_m_per_s) {
+      std::printf("RPE per second     %.2f cm/s translation, %.3f deg/s rotation\n",
+                  100 * *m.rpe_trans_m_per_s, *m.rpe_rot_deg_per_s);
+    } else {
+      std::printf("RPE per second     n/a (no timestamps or shorter than %.1f s)\n",
+                  args->options.rpe_seconds);
+    }
+  });
+}
+
+void AddMesh(CLI::App* eval) {
+  struct Args {
+    std::string mesh, reference, scene;
+    double threshold = 0.02;
+    double max_depth = 3.0;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = eval->add_subcommand(
+      "mesh", "Accuracy and completeness of a fused mesh against a reference surface");
+  cmd->add_option("mesh", args->mesh, "A scene folder (its scene/integrated.ply) or a PLY mesh")
+      ->required();
+  cmd->add_option("reference", args->reference,
+                  "Reference mesh (PLY); default: the scene's ground_truth/scene.ply");
+  cmd->add_option("--threshold", args->threshold, "Completeness distance, metres")
+      ->capture_default_str();
+  cmd->add_option("--max-depth", args->max_depth,
+                  "Reference surface farther than this from every camera is not counted")
+      ->capture_default_str();
+  cmd->callback([args]() {
+    fs::path mesh_path = args->mesh;
+    fs::path reference = args->reference;
+    std::vector<Rigid3d> poses;
+    PinholeCamera camera;
+    if (fs::is_directory(mesh_path)) {
+      const SceneLayout layout(mesh_path);
+      mesh_path = layout.IntegratedMesh();
+      if (reference.empty()) reference = layout.GroundTruthDir() / "scene.ply";
+      // The observed part of the reference: what the true (else the estimated) cameras saw.
+      const Trajectory t = ReadTrajectory(fs::exists(layout.GroundTruthFrames())
+                                              ? layout.GroundTruthFrames()
+                                              : layout.TrajectoryLog());
+      for (size_t i = 0; i < t.poses.size(); i += 5) poses.push_back(t.poses[i].world_from_camera);
+      camera = ReadCameraIntrinsics(layout.Intrinsics()).DepthCamera();
+    }
+    if (reference.empty()) throw InputError("reference", "", "expected a reference mesh");
+    const Mesh mesh = ReadMesh(mesh_path);
+    const Mesh ref = ReadMesh(reference);
+    const MeshMetrics m = EvaluateMesh(mesh, ref, args->threshold, camera, poses, args->max_depth);
+    std::printf("mesh               %s (%zu vertices)\n", mesh_path.string().c_str(),
+                mesh.vertices.size());
+    std::printf("accuracy           %.2f mm mean, %.2f mm median, %.2f mm 90th percentile\n",
+                1000 * m.accuracy_mean_m, 1000 * m.accuracy_median_m, 1000 * m.accuracy_p90_m);
+    std::printf("completeness       %.1f %% of %.2f m^2 observed reference within %.1f mm\n",
+                100 * m.completeness, m.observed_area_m2, 1000 * m.threshold_m);
+  });
+}
+
+}  // namespace
+
+void AddEvalCommand(CLI::App& app) {
+  CLI::App* eval = app.add_subcommand("eval", "Measure results against ground truth");
+  eval->require_subcommand(1);
+  AddTrajectory(eval);
+  AddMesh(eval);
+}
+
+}  // namespace scenelabel::cli

@@ -1,0 +1,96 @@
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "scenelabel/cli/commands.h"
+#include "scenelabel/recon/integrate.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/log.h"
+
+namespace scenelabel::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+// A scene folder itself, or the scene folders of a dataset.
+std::vector<fs::path> ScenesIn(const fs::path& path) {
+  if (!fs::is_directory(path)) throw InputError(path.string(), "", "expected a scene or dataset folder");
+  if (fs::exists(path / "frames.csv")) return {path};
+  std::vector<fs::path> scenes;
+  for (const auto& entry : fs::directory_iterator(path)) {
+    if (entry.is_directory() && fs::exists(entry.path() / "frames.csv")) scenes.push_back(entry.path());
+  }
+  std::sort(scenes.begin(), scenes.end());
+  if (scenes.empty())
+    throw InputError(path.string(), "", "expected a scene folder (with frames.csv) or a dataset of them");
+  return scenes;
+}
+
+}  // namespace
+
+void AddIntegrateCommand(CLI::App& app) {
+  struct Args {
+    std::vector<std::string> paths;
+    IntegrateOptions options;
+    std::string poses = "auto";
+    bool skip_mapping = false;
+    bool no_loops = false;
+  };
+  auto args = std::make_shared<Args>();
+  IntegrateOptions& o = args->options;
+  CLI::App* cmd = app.add_subcommand(
+      "integrate",
+      "Estimate camera poses and fuse a mesh: scene/trajectory.log, integrated.ply, cloud.ply, "
+      "integrate_report.json");
+  cmd->add_option("scenes", args->paths, "Scene folders, or dataset folders of scenes")->required();
+  cmd->add_option("--poses", args->poses,
+                  "auto (refine odometry, track scenes without poses, keep ground truth) | keep | "
+                  "refine | slam")
+      ->capture_default_str();
+  cmd->add_flag("--skip-mapping", args->skip_mapping, "Use the poses of frames.csv as they are");
+  cmd->add_flag("--geometric", o.mapping.geometric_only,
+                "Register with point-to-plane ICP only, even when there is colour");
+  cmd->add_flag("--no-loop-closure", args->no_loops, "Register consecutive keyframes only");
+  cmd->add_option("--keyframe-distance", o.mapping.keyframe_translation_m,
+                  "New keyframe after this many metres")
+      ->capture_default_str();
+  cmd->add_option("--voxel-size", o.tsdf.voxel_size, "TSDF voxel size, metres")->capture_default_str();
+  cmd->add_option("--truncation", o.tsdf.truncation_voxels, "TSDF truncation, voxels")
+      ->capture_default_str();
+  cmd->add_option("--max-depth", o.tsdf.max_depth, "Ignore depth beyond this, metres")
+      ->capture_default_str();
+  cmd->add_option("--min-depth", o.tsdf.min_depth, "Ignore depth nearer than this, metres")
+      ->capture_default_str();
+  cmd->add_option("--confidence", o.frames.confidence_threshold,
+                  "Zero depth where confidence is below this (0, 1, 2), when the scene has "
+                  "confidence maps")
+      ->capture_default_str();
+  cmd->add_option("--min-weight", o.min_weight, "Mesh voxels observed at least this many times")
+      ->capture_default_str();
+  cmd->add_option("--fuse-every", o.fuse_every, "Fuse every N-th frame (poses are kept for all)")
+      ->capture_default_str();
+  cmd->add_flag("!--no-cloud", o.write_cloud, "Do not write scene/cloud.ply");
+  cmd->callback([args]() {
+    IntegrateOptions options = args->options;
+    options.mapping.mode = args->skip_mapping ? PoseMode::kKeep : ParsePoseMode(args->poses);
+    options.mapping.loop_closure = !args->no_loops;
+    options.Validate();
+    for (const std::string& path : args->paths) {
+      for (const fs::path& scene : ScenesIn(path)) {
+        const IntegrateResult r = IntegrateScene(scene, options);
+        char line[512];
+        std::snprintf(line, sizeof(line),
+                      "integrated %s: %d/%d frames fused, poses %s (%d keyframes, %d loop "
+                      "closures), mesh %zu vertices %zu triangles in %.1f s",
+                      scene.string().c_str(), r.fused, r.frames, r.mode.c_str(), r.keyframes,
+                      r.loops_accepted, r.vertices, r.triangles, r.seconds);
+        LogInfo(line);
+      }
+    }
+  });
+}
+
+}  // namespace scenelabel::cli

@@ -1,0 +1,108 @@
+#include "scenelabel/recon/mesh_metrics.h"
+
+#include <open3d/core/Tensor.h>
+#include <open3d/t/geometry/RaycastingScene.h>
+
+#include <algorithm>
+#include <random>
+
+#include "scenelabel/render/ray_caster.h"
+#include "scenelabel/util/error.h"
+
+namespace scenelabel {
+
+namespace {
+
+// Open3D's RaycastingScene distance queries (ComputeDistance works on Debian 12; CastRays does
+// not, which is why ray casting elsewhere goes through Embree directly).
+std::vector<float> DistancesTo(const Mesh& surface, const std::vector<Eigen::Vector3f>& points) {
+  namespace core = open3d::core;
+  std::vector<float> v;
+  v.reserve(surface.vertices.size() * 3);
+  for (const auto& p : surface.vertices) v.insert(v.end(), {p.x(), p.y(), p.z()});
+  std::vector<uint32_t> t;
+  t.reserve(surface.triangles.size() * 3);
+  for (const auto& f : surface.triangles)
+    t.insert(t.end(), {uint32_t(f.x()), uint32_t(f.y()), uint32_t(f.z())});
+  open3d::t::geometry::RaycastingScene scene;
+  scene.AddTriangles(core::Tensor(v, {int64_t(surface.vertices.size()), 3}, core::Float32),
+                     core::Tensor(t, {int64_t(surface.triangles.size()), 3}, core::UInt32));
+  std::vector<float> q;
+  q.reserve(points.size() * 3);
+  for (const auto& p : points) q.insert(q.end(), {p.x(), p.y(), p.z()});
+  const core::Tensor d =
+      scene.ComputeDistance(core::Tensor(q, {int64_t(points.size()), 3}, core::Float32));
+  const float* data = d.Contiguous().GetDataPtr<float>();
+  return std::vector<float>(data, data + points.size());
+}
+
+}  // namespace
+
+MeshMetrics EvaluateMesh(const Mesh& mesh, const Mesh& reference, double threshold_m,
+                         const PinholeCamera& camera, const std::vector<Rigid3d>& poses,
+                         double max_depth_m) {
+  SL_CHECK(!mesh.vertices.empty() && !reference.triangles.empty());
+  MeshMetrics m;
+  m.threshold_m = threshold_m;
+  std::vector<float> acc = DistancesTo(reference, mesh.vertices);
+  std::sort(acc.begin(), acc.end());
+  double sum = 0;
+  for (float a : acc) sum += a;
+  m.accuracy_mean_m = sum / acc.size();
+  m.accuracy_median_m = acc[acc.size() / 2];
+  m.accuracy_p90_m = acc[acc.size() * 9 / 10];
+
+  // Reference triangles seen from the cameras, within the fusion's depth range.
+  std::vector<char> seen(reference.triangles.size(), poses.empty() ? 1 : 0);
+  if (!poses.empty()) {
+    RayCaster caster;
+    caster.AddMesh(reference);
+    caster.Commit();
+    const PinholeCamera small = camera.Scaled(std::max(32, camera.width / 4), std::max(24, camera.height / 4));
+    HitImage hits;
+    for (const Rigid3d& pose : poses) {
+      caster.Render(small, pose, &hits);
+      for (size_t k = 0; k < hits.depth.size(); ++k) {
+        if (hits.depth[k] > 0 && hits.depth[k] <= max_depth_m && hits.triangle[k] >= 0)
+          seen[hits.triangle[k]] = 1;
+      }
+    }
+  }
+  // Area-weighted samples on the seen triangles, about one per cm^2 (at most 400k).
+  std::vector<double> area(reference.triangles.size(), 0.0);
+  double total = 0;
+  for (size_t k = 0; k < reference.triangles.size(); ++k) {
+    if (!seen[k]) continue;
+    const auto& f = reference.triangles[k];
+    const Eigen::Vector3d a = reference.vertices[f.x()].cast<double>();
+    area[k] = 0.5 * (reference.vertices[f.y()].cast<double>() - a)
+                        .cross(reference.vertices[f.z()].cast<double>() - a)
+                        .norm();
+    total += area[k];
+  }
+  m.observed_area_m2 = total;
+  if (total <= 0) return m;
+  const size_t count = std::min<size_t>(400000, std::max<size_t>(1000, size_t(total * 1e4)));
+  std::mt19937 rng(7);
+  std::discrete_distribution<size_t> pick(area.begin(), area.end());
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  std::vector<Eigen::Vector3f> samples(count);
+  for (auto& s : samples) {
+    const auto& f = reference.triangles[pick(rng)];
+    float a = u(rng), b = u(rng);
+    if (a + b > 1) {
+      a = 1 - a;
+      b = 1 - b;
+    }
+    s = reference.vertices[f.x()] + a * (reference.vertices[f.y()] - reference.vertices[f.x()]) +
+        b * (reference.vertices[f.z()] - reference.vertices[f.x()]);
+  }
+  const std::vector<float> comp = DistancesTo(mesh, samples);
+  size_t close = 0;
+  for (float d : comp) close += d <= threshold_m;
+  m.completeness = double(close) / count;
+  m.samples = count;
+  return m;
+}
+
+}  // namespace scenelabel

@@ -1,0 +1,288 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "scenelabel/recon/pose_graph.h"
+#include "scenelabel/recon/registration.h"
+#include "scenelabel/recon/trajectory_metrics.h"
+#include "scenelabel/recon/tsdf_volume.h"
+#include "scenelabel/render/ray_caster.h"
+#include "scenelabel/util/error.h"
+
+namespace scenelabel {
+namespace {
+
+PinholeCamera SmallCamera() {
+  PinholeCamera c;
+  c.width = 160;
+  c.height = 120;
+  c.fx = c.fy = 140;
+  c.cx = 79.5;
+  c.cy = 59.5;
+  return c;
+}
+
+// Depth of a sphere (centre c, radius r) seen by a camera at the origin looking down +z.
+cv::Mat SphereDepth(const PinholeCamera& cam, const Eigen::Vector3d& world_from_cam_t,
+                    const Eigen::Vector3d& c, double r) {
+  cv::Mat depth(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
+  for (int v = 0; v < cam.height; ++v) {
+    for (int u = 0; u < cam.width; ++u) {
+      const Eigen::Vector3d d = cam.Unproject({double(u), double(v)}, 1.0).normalized();
+      const Eigen::Vector3d o = world_from_cam_t;
+      const double b = d.dot(o - c);
+      const double disc = b * b - ((o - c).squaredNorm() - r * r);
+      if (disc < 0) continue;
+      const double t = -b - std::sqrt(disc);
+      if (t > 0) depth.at<float>(v, u) = static_cast<float>(t * d.z());
+    }
+  }
+  return depth;
+}
+
+TEST(TsdfVolume, SphereMeshLiesOnTheSurfaceWithOutwardNormals) {
+  TsdfOptions options;
+  options.voxel_size = 0.01;
+  TsdfVolume volume(options);
+  const PinholeCamera cam = SmallCamera();
+  const Eigen::Vector3d centre(0, 0, 1.0);
+  const double radius = 0.25;
+  // Four views around the sphere.
+  for (int k = 0; k < 4; ++k) {
+    const double a = k * M_PI / 2;
+    const Eigen::Vector3d eye = centre + Eigen::Vector3d(std::sin(a), 0, -std::cos(a));
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitY()).toRotationMatrix();  // z towards centre
+    Rigid3d pose(Eigen::Quaterniond(R), eye);
+    // Depth in the camera frame: render with the sphere expressed in camera coordinates.
+    const Eigen::Vector3d c_cam = pose.Inverse() * centre;
+    const cv::Mat depth = SphereDepth(cam, Eigen::Vector3d::Zero(), c_cam, radius);
+    cv::Mat color(cam.height, cam.width, CV_8UC3, cv::Scalar(10, 200, 30));
+    volume.Integrate(depth, cam, color, cam, pose);
+  }
+  const Mesh mesh = volume.ExtractMesh(1.0f);
+  ASSERT_GT(mesh.triangles.size(), 1000u);
+  ASSERT_TRUE(mesh.HasNormals());
+  ASSERT_TRUE(mesh.HasColors());
+  double max_error = 0, mean_error = 0;
+  int outward = 0, inward = 0;
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d p = mesh.vertices[i].cast<double>();
+    const double e = std::abs((p - centre).norm() - radius);
+    max_error = std::max(max_error, e);
+    mean_error += e;
+    outward += mesh.normals[i].cast<double>().dot((p - centre).normalized()) > 0.5;
+    inward += mesh.normals[i].cast<double>().dot((p - centre).normalized()) < -0.5;
+  }
+  mean_error /= mesh.vertices.size();
+  EXPECT_LT(mean_error, 0.002);
+  EXPECT_LT(max_error, 0.01);
+  // Normals point into free space; sideways only where the views end (silhouettes).
+  EXPECT_GT(outward, 0.95 * mesh.vertices.size());
+  EXPECT_EQ(inward, 0);
+  // Colour is BGR in, RGB out.
+  EXPECT_NEAR(mesh.colors[0].x(), 30 / 255.0, 0.02);
+  EXPECT_NEAR(mesh.colors[0].y(), 200 / 255.0, 0.02);
+  // A voxel at the centre is behind the surface (unobserved or negative), one in front positive.
+  const auto [front, w] = volume.Sample(centre - Eigen::Vector3d(0, 0, radius + 0.02));
+  EXPECT_GT(w, 0);
+  EXPECT_NEAR(front, 0.02, 0.005);
+}
+
+TEST(TsdfVolume, EmptyDepthAddsNothingAndMeshIsEmpty) {
+  TsdfVolume volume(TsdfOptions{});
+  const PinholeCamera cam = SmallCamera();
+  cv::Mat depth(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
+  volume.Integrate(depth, cam, cv::Mat(), cam, Rigid3d());
+  EXPECT_EQ(volume.num_blocks(), 0u);
+  EXPECT_TRUE(volume.ExtractMesh().triangles.empty());
+}
+
+TEST(TsdfOptions, RejectsNonsense) {
+  TsdfOptions o;
+  o.voxel_size = 0;
+  EXPECT_THROW(o.Validate(), InputError);
+  o = TsdfOptions();
+  o.max_depth = 0.05;
+  EXPECT_THROW(o.Validate(), InputError);
+}
+
+Rigid3d Pose(double yaw_deg, const Eigen::Vector3d& t) {
+  return Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitY())), t);
+}
+
+TEST(PoseGraph, RecoversAChainFromRelativeMeasurementsAndRejectsAWrongLoop) {
+  std::vector<Rigid3d> truth;
+  for (int i = 0; i < 10; ++i) truth.push_back(Pose(10.0 * i, Eigen::Vector3d(0.1 * i, 0, 0.02 * i * i)));
+  PoseGraph graph;
+  // Start from a drifted guess.
+  for (int i = 0; i < 10; ++i) graph.world_from_node.push_back(Pose(12.0 * i, truth[i].translation * 1.1));
+  graph.world_from_node[0] = truth[0];
+  auto edge = [&](int a, int b, const Rigid3d& m, bool robust) {
+    PoseGraphEdge e;
+    e.source = a;
+    e.target = b;
+    e.target_from_source = m;
+    e.sqrt_information = SqrtInformationFromSigmas(0.01, 0.01);
+    e.robust = robust;
+    graph.edges.push_back(e);
+  };
+  for (int i = 1; i < 10; ++i) edge(i - 1, i, truth[i].Inverse() * truth[i - 1], false);
+  edge(0, 9, truth[9].Inverse() * truth[0], true);
+  // A wrong loop: 30 cm off.
+  edge(2, 7, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.3, 0, 0)) * (truth[7].Inverse() * truth[2]), true);
+  const PoseGraphSummary s = OptimizePoseGraph(&graph);
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_LT((graph.world_from_node[i].translation - truth[i].translation).norm(), 0.01) << i;
+    EXPECT_LT(RotationAngle(graph.world_from_node[i].rotation, truth[i].rotation), 0.01) << i;
+  }
+  EXPECT_LT(s.edge_chi2[9], 1.0);    // the true loop fits
+  EXPECT_GT(s.edge_chi2[10], 100.0);  // the wrong one stands out
+}
+
+TEST(PoseGraph, GravityPriorKeepsUpDirection) {
+  PoseGraph graph;
+  graph.world_from_node = {Rigid3d(), Rigid3d()};
+  graph.up_in_camera = {Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitY()};
+  PoseGraphEdge e;
+  e.source = 0;
+  e.target = 1;
+  // A measurement that tilts node 1 by 2 degrees about x, weakly weighted in rotation.
+  e.target_from_source = Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitX())), Eigen::Vector3d::Zero());
+  e.sqrt_information = SqrtInformationFromSigmas(0.1, 0.01);
+  graph.edges.push_back(e);
+  OptimizePoseGraph(&graph);
+  const Eigen::Vector3d up = graph.world_from_node[1].rotation.conjugate() * Eigen::Vector3d::UnitY();
+  EXPECT_GT(up.y(), std::cos(0.005));
+}
+
+TEST(PoseGraph, EdgeResidualIsZeroForConsistentPoses) {
+  const Rigid3d a = Pose(20, {1, 2, 3}), b = Pose(-35, {0.5, -1, 2});
+  PoseGraphEdge e;
+  e.target_from_source = b.Inverse() * a;
+  EXPECT_LT(EdgeResidual(e, a, b).norm(), 1e-12);
+  e.target_from_source.translation.x() += 0.01;
+  EXPECT_NEAR(EdgeResidual(e, a, b).norm(), 0.01, 1e-9);
+}
+
+Trajectory Line(int n, double step, double offset_x, double yaw_per_step_deg = 0) {
+  Trajectory t;
+  t.path = "line";
+  for (int i = 0; i < n; ++i) {
+    TimedPose p;
+    p.timestamp = 0.1 * i;
+    p.frame = i;
+    p.world_from_camera = Pose(yaw_per_step_deg * i, Eigen::Vector3d(offset_x, 0, step * i));
+    t.poses.push_back(p);
+  }
+  return t;
+}
+
+TEST(TrajectoryMetrics, HandComputedFigures) {
+  // Ground truth: 21 poses, 5 cm apart along z (1 m), 0.1 s apart.
+  const Trajectory gt = Line(21, 0.05, 0.0);
+  // A constant 1 cm offset: ATE 1 cm as given, 0 after a rigid fit, RPE 0.
+  TrajectoryMetrics m = EvaluateTrajectory(Line(21, 0.05, 0.01), gt);
+  EXPECT_EQ(m.matched, 21);
+  EXPECT_EQ(m.association, "frame");
+  EXPECT_NEAR(m.ate_rmse_m, 0.01, 1e-9);
+  EXPECT_NEAR(m.ate_rigid_rmse_m, 0.0, 1e-9);
+  EXPECT_NEAR(m.path_length_m, 1.0, 1e-9);
+  ASSERT_TRUE(m.rpe_trans_per_m);
+  EXPECT_NEAR(*m.rpe_trans_per_m, 0.0, 1e-9);
+  // Scale error 2 %: steps of 5.1 cm. Position error at pose i is 0.001 i; RMSE over
+  // i = 0..20 is 0.001 sqrt(sum i^2 / 21) = 0.001 sqrt(2870 / 21).
+  m = EvaluateTrajectory(Line(21, 0.051, 0.0), gt);
+  EXPECT_NEAR(m.ate_rmse_m, 0.001 * std::sqrt(2870.0 / 21.0), 1e-9);
+  EXPECT_NEAR(m.ate_sim_rmse_m, 0.0, 1e-9);
+  EXPECT_NEAR(m.sim_scale, 0.05 / 0.051, 1e-9);
+  // The only 1 m segment (pose 0 to 20) is 2 cm too long: RPE 2 % per metre. Per second: each
+  // 1 s segment (10 poses, 0.5 m) is 1 cm too long: 1 cm/s.
+  ASSERT_TRUE(m.rpe_trans_per_m);
+  EXPECT_NEAR(*m.rpe_trans_per_m, 0.02, 1e-9);
+  ASSERT_TRUE(m.rpe_trans_m_per_s);
+  EXPECT_NEAR(*m.rpe_trans_m_per_s, 0.01, 1e-9);
+}
+
+TEST(TrajectoryMetrics, MatchesByTimestampAndRejectsTooFewMatches) {
+  Trajectory gt = Line(11, 0.1, 0.0);
+  Trajectory est = Line(11, 0.1, 0.0);
+  for (auto& p : est.poses) {
+    p.frame.reset();
+    *p.timestamp += 0.005;
+  }
+  for (auto& p : gt.poses) p.frame.reset();
+  TrajectoryMetrics m = EvaluateTrajectory(est, gt);
+  EXPECT_EQ(m.association, "timestamp");
+  EXPECT_EQ(m.matched, 11);
+  for (auto& p : est.poses) *p.timestamp += 1000;
+  EXPECT_THROW(EvaluateTrajectory(est, gt), InputError);
+}
+
+TEST(Registration, HybridOdometryRecoversAKnownMotion) {
+  // A textured slanted scene: render depth and grey of a box room with Embree.
+  Mesh room;
+  auto quad = [&](Eigen::Vector3f a, Eigen::Vector3f b, Eigen::Vector3f c, Eigen::Vector3f d) {
+    const int base = static_cast<int>(room.vertices.size());
+    room.vertices.insert(room.vertices.end(), {a, b, c, d});
+    room.triangles.emplace_back(base, base + 1, base + 2);
+    room.triangles.emplace_back(base, base + 2, base + 3);
+  };
+  quad({-2, -1, 3}, {2, -1, 3}, {2, 1.5, 3}, {-2, 1.5, 3});          // back wall
+  quad({-2, 1, 0}, {2, 1, 0}, {2, 1, 3}, {-2, 1, 3});                // floor
+  quad({-1, -1, 0}, {-1, -1, 3}, {-1, 1, 3}, {-1, 1, 0});            // left wall
+  quad({0.2, 0.2, 1.5}, {0.6, 0.2, 1.5}, {0.6, 1, 1.5}, {0.2, 1, 1.5});  // a box: front,
+  quad({0.2, 0.2, 1.5}, {0.2, 0.2, 1.9}, {0.6, 0.2, 1.9}, {0.6, 0.2, 1.5});  // top,
+  quad({0.2, 0.2, 1.5}, {0.2, 1, 1.5}, {0.2, 1, 1.9}, {0.2, 0.2, 1.9});      // side
+  quad({-0.6, 0.5, 1.2}, {-0.3, 0.5, 1.2}, {-0.3, 1, 1.0}, {-0.6, 1, 1.0});  // a slanted panel
+  RayCaster caster;
+  caster.AddMesh(room);
+  caster.Commit();
+  const PinholeCamera cam = SmallCamera();
+  auto render = [&](const Rigid3d& pose) {
+    HitImage hits;
+    caster.Render(cam, pose, &hits);
+    RgbdFrame f;
+    f.camera = cam;
+    f.depth = cv::Mat(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
+    f.gray = cv::Mat(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
+    for (int v = 0; v < cam.height; ++v) {
+      for (int u = 0; u < cam.width; ++u) {
+        const size_t k = hits.Index(v, u);
+        if (hits.depth[k] <= 0) continue;
+        f.depth.at<float>(v, u) = hits.depth[k];
+        const Eigen::Vector3d p = pose * cam.Unproject({double(u), double(v)}, hits.depth[k]);
+        f.gray.at<float>(v, u) = static_cast<float>(
+            0.5 + 0.25 * std::sin(9 * p.x()) * std::cos(7 * p.y()) + 0.2 * std::sin(5 * p.z()));
+      }
+    }
+    return f;
+  };
+  const Rigid3d a = Pose(0, {0, 0, 0});
+  const Rigid3d b = Pose(3, {0.04, -0.01, 0.03});
+  RegistrationOptions options;
+  const RegistrationFrame fa(render(a), options), fb(render(b), options);
+  const Rigid3d truth = b.Inverse() * a;  // target b from source a
+  // From a prior off by 1.5 cm and 1 degree, as device odometry between keyframes can be.
+  const Rigid3d prior = Pose(1, {0.01, 0.005, -0.01}) * truth;
+  const RegistrationResult r = Register(fa, fb, prior, options);
+  ASSERT_TRUE(r.converged);
+  EXPECT_LT((r.target_from_source.translation - truth.translation).norm(), 0.003);
+  EXPECT_LT(RotationAngle(r.target_from_source.rotation, truth.rotation), 0.003);
+  EXPECT_GT(r.stats.fitness, 0.95);
+  EXPECT_GT(r.stats.overlap, 0.7);
+  // The same with ICP on depth only.
+  RegistrationOptions geometric = options;
+  geometric.method = RegistrationMethod::kGeometric;
+  geometric.icp_voxel = 0.01;
+  const RegistrationFrame ga(render(a), geometric), gb(render(b), geometric);
+  const RegistrationResult g = Register(ga, gb, Rigid3d(), geometric);
+  ASSERT_TRUE(g.converged);
+  EXPECT_LT((g.target_from_source.translation - truth.translation).norm(), 0.005);
+  EXPECT_LT(RotationAngle(g.target_from_source.rotation, truth.rotation), 0.005);
+}
+
+}  // namespace
+}  // namespace scenelabel
