@@ -110,7 +110,7 @@ void AddMesh(CLI::App* eval) {
       const Trajectory t = ReadTrajectory(fs::exists(layout.GroundTruthFrames())
                                               ? layout.GroundTruthFrames()
                                               : layout.TrajectoryLog());
-      for (size_t i = 0; i < t.poses.size(); i += 5) poses.push_back(t.poses[i].world_from_camera);
+      for (size_t i = 0; i < t.poses.size(); i += 3) poses.push_back(t.poses[i].world_from_camera);
       camera = ReadCameraIntrinsics(layout.Intrinsics()).DepthCamera();
     }
     if (reference.empty()) throw InputError("reference", "", "expected a reference mesh");

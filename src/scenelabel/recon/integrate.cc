@@ -65,6 +65,13 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
           std::to_string(mapping.loops_accepted) + " loop closures accepted, " +
           std::to_string(mapping.loops_rejected) + " rejected");
 
+  for (int i = 0; i < n; ++i) {
+    if (!mapping.dropped_reason[i].empty()) {
+      LogWarning(frames.layout().DepthPath(frames.stem(i)).string() + ": " +
+                 mapping.dropped_reason[i] + ", frame skipped");
+    }
+  }
+
   // 2. Fusion, with a depth check of every frame against its nearest keyframe.
   const auto t_fusion = Clock::now();
   TsdfVolume volume(options.tsdf);
@@ -150,7 +157,8 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
 
   // 3. Mesh.
   const auto t_mesh = Clock::now();
-  const Mesh mesh = volume.ExtractMesh(options.min_weight);
+  Mesh mesh = volume.ExtractMesh(options.min_weight);
+  if (!frames.has_color()) mesh.colors.clear();  // depth-only: no black vertex colours
   const double seconds_mesh = Since(t_mesh);
   if (mesh.triangles.empty()) {
     throw InputError(scene.string(), "",

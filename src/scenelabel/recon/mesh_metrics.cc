@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <random>
+#include <tbb/parallel_for.h>
+#include <cmath>
 
 #include "scenelabel/render/ray_caster.h"
 #include "scenelabel/util/error.h"
@@ -52,27 +54,10 @@ MeshMetrics EvaluateMesh(const Mesh& mesh, const Mesh& reference, double thresho
   m.accuracy_median_m = acc[acc.size() / 2];
   m.accuracy_p90_m = acc[acc.size() * 9 / 10];
 
-  // Reference triangles seen from the cameras, within the fusion's depth range.
-  std::vector<char> seen(reference.triangles.size(), poses.empty() ? 1 : 0);
-  if (!poses.empty()) {
-    RayCaster caster;
-    caster.AddMesh(reference);
-    caster.Commit();
-    const PinholeCamera small = camera.Scaled(std::max(32, camera.width / 4), std::max(24, camera.height / 4));
-    HitImage hits;
-    for (const Rigid3d& pose : poses) {
-      caster.Render(small, pose, &hits);
-      for (size_t k = 0; k < hits.depth.size(); ++k) {
-        if (hits.depth[k] > 0 && hits.depth[k] <= max_depth_m && hits.triangle[k] >= 0)
-          seen[hits.triangle[k]] = 1;
-      }
-    }
-  }
-  // Area-weighted samples on the seen triangles, about one per cm^2 (at most 400k).
+  // Area-weighted samples on the reference, about four per cm^2 (at most 1M).
   std::vector<double> area(reference.triangles.size(), 0.0);
   double total = 0;
   for (size_t k = 0; k < reference.triangles.size(); ++k) {
-    if (!seen[k]) continue;
     const auto& f = reference.triangles[k];
     const Eigen::Vector3d a = reference.vertices[f.x()].cast<double>();
     area[k] = 0.5 * (reference.vertices[f.y()].cast<double>() - a)
@@ -80,14 +65,13 @@ MeshMetrics EvaluateMesh(const Mesh& mesh, const Mesh& reference, double thresho
                         .norm();
     total += area[k];
   }
-  m.observed_area_m2 = total;
-  if (total <= 0) return m;
-  const size_t count = std::min<size_t>(400000, std::max<size_t>(1000, size_t(total * 1e4)));
+  SL_CHECK(total > 0);
+  const size_t count = std::min<size_t>(1000000, std::max<size_t>(1000, size_t(total * 4e4)));
   std::mt19937 rng(7);
   std::discrete_distribution<size_t> pick(area.begin(), area.end());
   std::uniform_real_distribution<float> u(0.f, 1.f);
-  std::vector<Eigen::Vector3f> samples(count);
-  for (auto& s : samples) {
+  std::vector<Eigen::Vector3f> all(count);
+  for (auto& s : all) {
     const auto& f = reference.triangles[pick(rng)];
     float a = u(rng), b = u(rng);
     if (a + b > 1) {
@@ -97,11 +81,39 @@ MeshMetrics EvaluateMesh(const Mesh& mesh, const Mesh& reference, double thresho
     s = reference.vertices[f.x()] + a * (reference.vertices[f.y()] - reference.vertices[f.x()]) +
         b * (reference.vertices[f.z()] - reference.vertices[f.x()]);
   }
+  // Observed samples: in front of some camera, within max depth, and not occluded there.
+  std::vector<char> seen(count, poses.empty() ? 1 : 0);
+  if (!poses.empty()) {
+    RayCaster caster;
+    caster.AddMesh(reference);
+    caster.Commit();
+    HitImage hits;
+    for (const Rigid3d& pose : poses) {
+      caster.Render(camera, pose, &hits);
+      const Rigid3d camera_from_world = pose.Inverse();
+      tbb::parallel_for(size_t{0}, count, [&](size_t k) {
+        if (seen[k]) return;
+        const Eigen::Vector3d p = camera_from_world * all[k].cast<double>();
+        if (p.z() <= 0.05 || p.z() > max_depth_m) return;
+        const Eigen::Vector2d uv = camera.Project(p);
+        const int col = static_cast<int>(std::lround(uv.x()));
+        const int row = static_cast<int>(std::lround(uv.y()));
+        if (col < 0 || row < 0 || col >= camera.width || row >= camera.height) return;
+        const float z = hits.depth[hits.Index(row, col)];
+        if (z > 0 && std::abs(z - p.z()) < 0.02 + 0.01 * p.z()) seen[k] = 1;
+      });
+    }
+  }
+  std::vector<Eigen::Vector3f> samples;
+  for (size_t k = 0; k < count; ++k)
+    if (seen[k]) samples.push_back(all[k]);
+  m.observed_area_m2 = total * double(samples.size()) / double(count);
+  if (samples.empty()) return m;
   const std::vector<float> comp = DistancesTo(mesh, samples);
   size_t close = 0;
   for (float d : comp) close += d <= threshold_m;
-  m.completeness = double(close) / count;
-  m.samples = count;
+  m.completeness = double(close) / samples.size();
+  m.samples = samples.size();
   return m;
 }
 

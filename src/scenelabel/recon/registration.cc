@@ -27,8 +27,9 @@ const char* RegistrationMethodName(RegistrationMethod method) {
 
 AlignmentStats MeasureAlignment(const RgbdFrame& source, const RgbdFrame& target,
                                 const Rigid3d& target_from_source, double inlier_distance,
-                                int stride) {
+                                int stride, Matrix6d* information) {
   AlignmentStats stats;
+  Matrix6d info = Matrix6d::Zero();
   const Eigen::Matrix3d R = target_from_source.rotation.toRotationMatrix();
   const Eigen::Vector3d t = target_from_source.translation;
   const PinholeCamera& sc = source.camera;
@@ -53,6 +54,15 @@ AlignmentStats MeasureAlignment(const RgbdFrame& source, const RgbdFrame& target
       if (std::abs(r) < inlier_distance) {
         ++inliers;
         sum_sq += r * r;
+        if (information) {
+          // Point-to-point information of a small motion [rotation, translation] applied in the
+          // target frame: J = [-[p]x, I].
+          Eigen::Matrix<double, 3, 6> J;
+          J << 0, p.z(), -p.y(), 1, 0, 0,  //
+              -p.z(), 0, p.x(), 0, 1, 0,   //
+              p.y(), -p.x(), 0, 0, 0, 1;
+          info.noalias() += J.transpose() * J;
+        }
       }
     }
   }
@@ -60,6 +70,7 @@ AlignmentStats MeasureAlignment(const RgbdFrame& source, const RgbdFrame& target
   stats.fitness = overlap > 0 ? double(inliers) / overlap : 0.0;
   stats.rmse = inliers > 0 ? std::sqrt(sum_sq / inliers) : 0.0;
   stats.inliers = static_cast<int>(inliers);
+  if (information) *information = inliers > 0 ? Matrix6d(info / double(inliers)) : Matrix6d::Identity();
   return stats;
 }
 
@@ -123,11 +134,9 @@ RegistrationFrame::RegistrationFrame(const RgbdFrame& input, const RegistrationO
     impl_->rgbd = std::make_shared<o3d::geometry::RGBDImage>(ToOpen3D(frame.gray),
                                                               ToOpen3D(frame.depth));
   }
-  // Point clouds for ICP (depth-only frames) and for the information matrix of every estimate.
-  const std::vector<double> scales =
-      options.method == RegistrationMethod::kHybrid ? std::vector<double>{1.0}
-                                                    : std::vector<double>{4.0, 2.0, 1.0};
-  for (double scale : scales) {
+  // Point clouds for ICP (depth-only frames).
+  if (options.method == RegistrationMethod::kHybrid) return;
+  for (double scale : {4.0, 2.0, 1.0}) {
     impl_->voxels.push_back(options.icp_voxel * scale);
     impl_->clouds.push_back(CloudFromDepth(frame, options.icp_voxel * scale, options.max_depth));
   }
@@ -161,7 +170,6 @@ RegistrationResult Register(const RegistrationFrame& source, const RegistrationF
   result.target_from_source = init;
   const auto& sc = source.impl_->clouds;
   const auto& tc = target.impl_->clouds;
-  SL_CHECK(!sc.empty() && sc.size() == tc.size());
   Eigen::Matrix4d transform = init.ToMatrix();
   if (options.method == RegistrationMethod::kHybrid) {
     SL_CHECK(source.impl_->rgbd && target.impl_->rgbd);
@@ -175,17 +183,14 @@ RegistrationResult Register(const RegistrationFrame& source, const RegistrationF
         transform, o3d::pipelines::odometry::RGBDOdometryJacobianFromHybridTerm(), option);
     if (!ok || !odometry.allFinite()) return result;
     transform = odometry;
-  } else if (!RefineIcp(sc, tc, source.impl_->voxels, &transform)) {
-    return result;
+  } else {
+    SL_CHECK(!sc.empty() && sc.size() == tc.size());
+    if (!RefineIcp(sc, tc, source.impl_->voxels, &transform)) return result;
   }
-  const Matrix6d info = o3d::pipelines::registration::GetInformationMatrixFromPointClouds(
-      *sc.back(), *tc.back(), source.impl_->voxels.back() * 1.5, transform);
-  const double count = info(3, 3);
-  if (count > 0 && info.allFinite()) result.information = info / count;
   result.target_from_source = ToRigid(transform);
   result.converged = true;
   result.stats = MeasureAlignment(source.frame(), target.frame(), result.target_from_source,
-                                  options.inlier_distance);
+                                  options.inlier_distance, 2, &result.information);
   return result;
 }
 

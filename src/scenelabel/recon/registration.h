@@ -43,16 +43,18 @@ struct AlignmentStats {
   double rmse = 0.0;     // metres, over the inliers
   int inliers = 0;
 };
+// With `information`, also the point-to-point information of the inliers per inlier (Open3D
+// order: rotation, then translation, in the target frame).
 AlignmentStats MeasureAlignment(const RgbdFrame& source, const RgbdFrame& target,
                                 const Rigid3d& target_from_source, double inlier_distance,
-                                int stride = 2);
+                                int stride = 2, Matrix6d* information = nullptr);
 
 struct RegistrationResult {
   bool converged = false;
   Rigid3d target_from_source;
   // Information of the estimate per correspondence (Open3D order: rotation, then translation; in
-  // the target frame), i.e. the point-to-point information divided by the number of
-  // correspondences. Multiply by an assumed 1/sigma^2 to weight an edge.
+  // the target frame): the point-to-point information of the depth check's inliers divided by
+  // their number. Multiply by an assumed 1/sigma^2 to weight an edge.
   Matrix6d information = Matrix6d::Identity();
   AlignmentStats stats;
 };

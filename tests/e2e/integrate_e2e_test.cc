@@ -1,0 +1,308 @@
+// End-to-end tests of `scenelabel integrate` and `eval`: pose accuracy and mesh accuracy on a
+// synthetic capture with exact ground truth, depth-only and pose-less scenes, and the bad-input
+// cases of the reconstruction issue (clear error or counted skip, nothing half-written in scene/).
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "scenelabel/io/image_io.h"
+#include "scenelabel/io/ply_io.h"
+#include "scenelabel/io/poses.h"
+#include "scenelabel/io/scene_layout.h"
+#include "scenelabel/recon/mesh_metrics.h"
+#include "scenelabel/recon/trajectory_metrics.h"
+#include "scenelabel/io/camera_intrinsics.h"
+#include "scenelabel/util/text.h"
+#include "testing/testing.h"
+
+namespace scenelabel {
+namespace {
+namespace fs = std::filesystem;
+using testing::CliResult;
+using testing::RunCli;
+using testing::TempDir;
+
+nlohmann::json ReadJson(const fs::path& path) {
+  return nlohmann::json::parse(ReadTextFile(path));
+}
+
+// Synthesizes a capture once per test binary and imports it in several ways.
+class IntegrateE2E : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    const fs::path cap = dir_->path() / "cap";
+    // 300 frames, default noise and drift, default 256x192 depth; small colour for speed.
+    CliResult r = RunCli({"synth", cap.string(), "--seed", "5", "--frames", "300", "--width", "320",
+                          "--height", "240", "-q"});
+    ok_ = r.exit_code == 0;
+    error_ = r.err;
+    if (!ok_) return;
+    r = RunCli({"import", cap.string(), "--out", (dir_->path() / "ds").string(), "-q"});
+    ok_ = r.exit_code == 0;
+    error_ += r.err;
+    // A small one for the bad-input cases.
+    const fs::path tiny = dir_->path() / "tiny";
+    r = RunCli({"synth", tiny.string(), "--seed", "2", "--frames", "20", "--width", "160",
+                "--height", "120", "--depth-width", "128", "--depth-height", "96", "-q"});
+    ok_ = ok_ && r.exit_code == 0;
+    error_ += r.err;
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  void SetUp() override { ASSERT_TRUE(ok_) << error_; }
+
+  fs::path Scene() const { return dir_->path() / "ds" / "cap"; }
+  // A fresh copy of the imported synthetic scene that a test may change.
+  fs::path CopyScene(const std::string& name) {
+    const fs::path to = work_.path() / name;
+    testing::CopyTree(Scene(), to);
+    fs::remove_all(to / "scene");
+    return to;
+  }
+  fs::path ImportTiny(const std::string& name, std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"import", (dir_->path() / "tiny").string(), "--out",
+                                     (work_.path() / name).string(), "-q"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const CliResult r = RunCli(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return work_.path() / name / "tiny";
+  }
+  // integrate must fail with exit 2, a last line naming `file`, and leave no scene/ behind.
+  void ExpectBadInput(const fs::path& scene, const fs::path& file, const std::string& fragment,
+                      std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"integrate", scene.string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const CliResult r = RunCli(args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    const std::vector<std::string> lines = SplitLines(r.err);
+    ASSERT_FALSE(lines.empty());
+    EXPECT_EQ(lines.back().rfind("scenelabel: error: ", 0), 0u) << r.err;
+    EXPECT_NE(lines.back().find(file.string()), std::string::npos) << lines.back();
+    EXPECT_NE(lines.back().find(fragment), std::string::npos) << lines.back();
+    EXPECT_FALSE(fs::exists(scene / "scene")) << "integrate left scene/ behind";
+    for (const auto& entry : fs::directory_iterator(scene)) {
+      EXPECT_EQ(entry.path().filename().string().find(".scene.partial"), std::string::npos);
+    }
+  }
+
+  static TempDir* dir_;
+  static bool ok_;
+  static std::string error_;
+  TempDir work_;
+};
+TempDir* IntegrateE2E::dir_ = nullptr;
+bool IntegrateE2E::ok_ = false;
+std::string IntegrateE2E::error_;
+
+TEST_F(IntegrateE2E, RefinedPosesBeatOdometryAndMeshIsAccurate) {
+  const fs::path scene = CopyScene("refine");
+  const CliResult r = RunCli({"integrate", scene.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const SceneLayout layout(scene);
+  ASSERT_TRUE(fs::exists(layout.TrajectoryLog()));
+  ASSERT_TRUE(fs::exists(layout.IntegratedMesh()));
+  ASSERT_TRUE(fs::exists(layout.Cloud()));
+
+  // Poses: ATE <= 1 cm in the scene frame, and at most half of the odometry's.
+  const Trajectory truth = ReadTrajectory(layout.GroundTruthFrames());
+  const TrajectoryMetrics refined = EvaluateTrajectory(ReadTrajectory(scene), truth);
+  const TrajectoryMetrics odometry = EvaluateTrajectory(ReadTrajectory(layout.FramesCsv()), truth);
+  EXPECT_EQ(refined.matched, 300);
+  EXPECT_EQ(refined.association, "frame");
+  EXPECT_LT(refined.ate_rmse_m, 0.01);
+  EXPECT_LT(refined.ate_rmse_m, 0.5 * odometry.ate_rmse_m);
+  std::printf("ATE refined %.2f cm, odometry %.2f cm\n", 100 * refined.ate_rmse_m,
+              100 * odometry.ate_rmse_m);
+
+  // World-frame contract: frame 0 keeps its pose; gravity stays +y up.
+  const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
+  const std::vector<FrameRecord> input = ReadFramesCsv(layout.FramesCsv());
+  ASSERT_EQ(poses.size(), input.size());
+  EXPECT_LT((poses[0].translation - input[0].world_from_camera.translation).norm(), 1e-6);
+  EXPECT_LT(RotationAngle(poses[0].rotation, input[0].world_from_camera.rotation), 1e-6);
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const Eigen::Vector3d up = poses[i].rotation.conjugate() * Eigen::Vector3d::UnitY();
+    const Eigen::Vector3d true_up =
+        truth.poses[i].world_from_camera.rotation.conjugate() * Eigen::Vector3d::UnitY();
+    EXPECT_LT(std::acos(std::min(1.0, up.dot(true_up))), 0.3 * M_PI / 180) << i;
+  }
+
+  // Mesh: binary PLY with colours and normals; accuracy <= 1.5 voxels (1.5 cm).
+  const Mesh mesh = ReadMesh(layout.IntegratedMesh());
+  EXPECT_TRUE(mesh.HasColors());
+  EXPECT_TRUE(mesh.HasNormals());
+  const Mesh reference = ReadMesh(layout.GroundTruthDir() / "scene.ply");
+  std::vector<Rigid3d> true_poses;
+  for (size_t i = 0; i < truth.poses.size(); i += 10) true_poses.push_back(truth.poses[i].world_from_camera);
+  const MeshMetrics m = EvaluateMesh(mesh, reference, 0.02,
+                                     ReadCameraIntrinsics(layout.Intrinsics()).DepthCamera(),
+                                     true_poses);
+  EXPECT_LT(m.accuracy_mean_m, 0.015);
+  EXPECT_GT(m.completeness, 0.9);
+  std::printf("mesh accuracy %.2f mm, completeness %.1f %%\n", 1000 * m.accuracy_mean_m,
+              100 * m.completeness);
+
+  // The report: keyframes, accepted loop closures, a score for every frame, times per stage.
+  const nlohmann::json report = ReadJson(scene / "scene" / "integrate_report.json");
+  EXPECT_EQ(report["poses"]["mode"], "refine");
+  EXPECT_EQ(report["poses"]["registration"], "rgbd-hybrid");
+  EXPECT_GT(report["poses"]["keyframes"].size(), 10u);
+  EXPECT_GT(report["poses"]["loop_closures"]["accepted"].get<int>(), 10);
+  EXPECT_EQ(report["frames"]["total"], 300);
+  EXPECT_EQ(report["frames"]["fused"], 300);
+  EXPECT_EQ(report["per_frame"].size(), 300u);
+  int scored = 0;
+  for (const auto& f : report["per_frame"]) scored += f.contains("fitness");
+  EXPECT_GT(scored, 290);
+  for (const char* stage : {"registration", "pose_graph", "fusion", "mesh", "total"})
+    EXPECT_TRUE(report["seconds"].contains(stage)) << stage;
+
+  // eval trajectory prints the same figure.
+  const CliResult e = RunCli({"eval", "trajectory", scene.string(),
+                              layout.GroundTruthFrames().string(), "--json"});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  const nlohmann::json j = nlohmann::json::parse(e.out);
+  EXPECT_NEAR(j["ate_rmse_m"].get<double>(), refined.ate_rmse_m, 1e-5);
+}
+
+TEST_F(IntegrateE2E, SkipMappingKeepsFramesCsvPoses) {
+  const fs::path scene = CopyScene("keep");
+  const CliResult r = RunCli({"integrate", scene.string(), "--skip-mapping", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<Rigid3d> poses = ReadTrajectoryLog(scene / "scene" / "trajectory.log");
+  const std::vector<FrameRecord> input = ReadFramesCsv(scene / "frames.csv");
+  ASSERT_EQ(poses.size(), input.size());
+  for (size_t i = 0; i < poses.size(); ++i)
+    EXPECT_LT((poses[i].translation - input[i].world_from_camera.translation).norm(), 1e-6);
+  const nlohmann::json report = ReadJson(scene / "scene" / "integrate_report.json");
+  EXPECT_EQ(report["poses"]["refined"], false);
+}
+
+TEST_F(IntegrateE2E, DepthOnlySceneRefinesWithIcp) {
+  // The capture without rgb.mp4 imports as a depth-only scene.
+  const fs::path capture = work_.path() / "nocolor";
+  testing::CopyTree(dir_->path() / "cap", capture);
+  fs::remove(capture / "rgb.mp4");
+  CliResult r = RunCli({"import", capture.string(), "--out", (work_.path() / "ds").string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path scene = work_.path() / "ds" / "nocolor";
+  // Without rgb.mp4 the importer takes camera_matrix.csv to be for Stray's 1920x1440 colour; this
+  // capture's colour was 320x240, so give the scene its true intrinsics.
+  fs::copy_file(Scene() / "camera_intrinsics.json", scene / "camera_intrinsics.json",
+                fs::copy_options::overwrite_existing);
+  r = RunCli({"integrate", scene.string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json report = ReadJson(scene / "scene" / "integrate_report.json");
+  EXPECT_EQ(report["poses"]["registration"], "point-to-plane-icp");
+  const Trajectory truth = ReadTrajectory(scene / "ground_truth" / "frames.csv");
+  const double refined = EvaluateTrajectory(ReadTrajectory(scene), truth).ate_rmse_m;
+  const double odometry = EvaluateTrajectory(ReadTrajectory(scene / "frames.csv"), truth).ate_rmse_m;
+  EXPECT_LT(refined, 0.6 * odometry);
+  EXPECT_FALSE(ReadMesh(scene / "scene" / "integrated.ply").triangles.empty());
+}
+
+TEST_F(IntegrateE2E, SceneWithoutPosesIsTracked) {
+  const fs::path capture = dir_->path() / "cap";
+  const fs::path ds = work_.path() / "ds";
+  CliResult r = RunCli({"import", capture.string(), "--out", ds.string(), "--no-poses", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli({"integrate", (ds / "cap").string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json report = ReadJson(ds / "cap" / "scene" / "integrate_report.json");
+  EXPECT_EQ(report["poses"]["mode"], "slam");
+  // The world is the first camera; compare after a rigid fit.
+  const TrajectoryMetrics m =
+      EvaluateTrajectory(ReadTrajectory(ds / "cap"), ReadTrajectory(ds / "cap" / "ground_truth" / "frames.csv"));
+  EXPECT_LT(m.ate_rigid_rmse_m, 0.02);
+  std::printf("tracked ATE after rigid fit %.2f cm\n", 100 * m.ate_rigid_rmse_m);
+}
+
+TEST_F(IntegrateE2E, ReintegrationReplacesSceneFolderAtomically) {
+  const fs::path scene = ImportTiny("re");
+  ASSERT_EQ(RunCli({"integrate", scene.string(), "-q"}).exit_code, 0);
+  testing::WriteText(scene / "scene" / "stale.txt", "old");
+  ASSERT_EQ(RunCli({"integrate", scene.string(), "-q", "--voxel-size", "0.02"}).exit_code, 0);
+  EXPECT_FALSE(fs::exists(scene / "scene" / "stale.txt"));
+  const nlohmann::json report = ReadJson(scene / "scene" / "integrate_report.json");
+  EXPECT_DOUBLE_EQ(report["fusion"]["voxel_size_m"].get<double>(), 0.02);
+}
+
+TEST_F(IntegrateE2E, FrameWithEmptyDepthIsSkippedAndCounted) {
+  const fs::path scene = ImportTiny("zero");
+  const fs::path depth = scene / "depth" / "000007.png";
+  const cv::Mat d = ReadDepthPng(depth);
+  WritePng(depth, cv::Mat::zeros(d.size(), CV_16UC1));
+  const CliResult r = RunCli({"integrate", scene.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("000007.png"), std::string::npos) << r.err;
+  const nlohmann::json report = ReadJson(scene / "scene" / "integrate_report.json");
+  EXPECT_EQ(report["frames"]["dropped"], 1);
+  EXPECT_EQ(report["frames"]["dropped_frames"][0]["frame"], 7);
+  EXPECT_EQ(report["frames"]["fused"], 19);
+  // trajectory.log still has one pose per colour frame.
+  EXPECT_EQ(ReadTrajectoryLog(scene / "scene" / "trajectory.log").size(), 20u);
+}
+
+TEST_F(IntegrateE2E, BadInputGivesOneLineAndNoSceneFolder) {
+  {
+    const fs::path scene = ImportTiny("nodepth");
+    fs::remove_all(scene / "depth");
+    ExpectBadInput(scene, scene / "depth", "depth");
+  }
+  {
+    const fs::path scene = ImportTiny("nan");
+    std::string csv = ReadTextFile(scene / "frames.csv");
+    const size_t line = csv.find('\n', csv.find('\n') + 1);  // end of the first data row
+    const size_t comma = csv.rfind(',', line);
+    csv.replace(comma + 1, line - comma - 1, "nan");
+    testing::WriteText(scene / "frames.csv", csv);
+    ExpectBadInput(scene, scene / "frames.csv", "");
+  }
+  {
+    const fs::path scene = ImportTiny("nointrinsics");
+    fs::remove(scene / "camera_intrinsics.json");
+    ExpectBadInput(scene, scene / "camera_intrinsics.json", "not found");
+  }
+  {
+    const fs::path scene = ImportTiny("missingframe");
+    fs::remove(scene / "depth" / "000003.png");
+    ExpectBadInput(scene, scene / "depth", "one depth PNG per row");
+  }
+  {
+    const fs::path scene = ImportTiny("wrongsize");
+    WritePng(scene / "depth" / "000000.png", cv::Mat::zeros(10, 10, CV_16UC1));
+    ExpectBadInput(scene, scene / "depth" / "000000.png", "expected a 128x96");
+  }
+  {
+    const fs::path scene = ImportTiny("allzero");
+    for (const auto& entry : fs::directory_iterator(scene / "depth"))
+      WritePng(entry.path(), cv::Mat::zeros(96, 128, CV_16UC1));
+    ExpectBadInput(scene, scene / "depth", "valid depth");
+  }
+  {
+    const fs::path scene = ImportTiny("options");
+    ExpectBadInput(scene, "--voxel-size", "expected", {"--voxel-size", "0"});
+    ExpectBadInput(scene, "--poses", "expected auto", {"--poses", "magic"});
+  }
+  {
+    const fs::path scene = ImportTiny("nopose", {"--no-poses"});
+    ExpectBadInput(scene, scene / "frames.csv", "--poses slam", {"--poses", "refine"});
+  }
+}
+
+TEST_F(IntegrateE2E, FailedReintegrationKeepsThePreviousScene) {
+  const fs::path scene = ImportTiny("keepold");
+  ASSERT_EQ(RunCli({"integrate", scene.string(), "-q"}).exit_code, 0);
+  const std::string before = ReadTextFile(scene / "scene" / "trajectory.log");
+  fs::remove(scene / "depth" / "000004.png");
+  EXPECT_EQ(RunCli({"integrate", scene.string(), "-q"}).exit_code, 2);
+  EXPECT_EQ(ReadTextFile(scene / "scene" / "trajectory.log"), before);
+}
+
+}  // namespace
+}  // namespace scenelabel

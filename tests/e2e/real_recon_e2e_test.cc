@@ -1,0 +1,79 @@
+// `integrate` on real captures from ../shared/data (skipped with a message when absent):
+// 7-Scenes tracked without its poses, TUM fr1/desk, and the depth-only Stray capture.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "scenelabel/io/ply_io.h"
+#include "scenelabel/recon/trajectory_metrics.h"
+#include "scenelabel/util/text.h"
+#include "testing/testing.h"
+
+namespace scenelabel {
+namespace {
+namespace fs = std::filesystem;
+using testing::RunCli;
+using testing::TempDir;
+
+fs::path ImportAndIntegrate(const TempDir& dir, const fs::path& capture,
+                            std::vector<std::string> import_extra = {}) {
+  std::vector<std::string> args = {"import", capture.string(), "--out", (dir / "ds").string(), "-q"};
+  args.insert(args.end(), import_extra.begin(), import_extra.end());
+  testing::CliResult r = RunCli(args);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const fs::path scene = dir / "ds" / capture.filename();
+  r = RunCli({"integrate", scene.string(), "-q"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return scene;
+}
+
+nlohmann::json Report(const fs::path& scene) {
+  return nlohmann::json::parse(ReadTextFile(scene / "scene" / "integrate_report.json"));
+}
+
+TEST(RealRecon, SevenScenesTrackedWithoutItsPosesWithin3cm) {
+  SL_REQUIRE_SHARED_DATA("7scenes-redkitchen-tsdffusion");
+  TempDir dir;
+  const fs::path scene = ImportAndIntegrate(
+      dir, testing::SharedRealDataDir() / "7scenes-redkitchen-tsdffusion", {"--no-poses"});
+  EXPECT_EQ(Report(scene)["poses"]["mode"], "slam");
+  // Depth and colour of 7-Scenes are not registered: geometry only.
+  EXPECT_EQ(Report(scene)["poses"]["registration"], "point-to-plane-icp");
+  const TrajectoryMetrics m = EvaluateTrajectory(
+      ReadTrajectory(scene), ReadTrajectory(scene / "ground_truth" / "frames.csv"));
+  EXPECT_EQ(m.matched, 300);
+  // The scene's world is its first camera, the provided poses' is KinectFusion's: rigid fit.
+  EXPECT_LT(m.ate_rigid_rmse_m, 0.03);
+  std::printf("7-Scenes ATE %.2f cm after a rigid fit\n", 100 * m.ate_rigid_rmse_m);
+}
+
+TEST(RealRecon, TumFr1DeskRuns) {
+  SL_REQUIRE_SHARED_DATA("tum-fr1desk-9frames");
+  TempDir dir;
+  const fs::path scene =
+      ImportAndIntegrate(dir, testing::SharedRealDataDir() / "tum-fr1desk-9frames", {"--no-poses"});
+  const TrajectoryMetrics m = EvaluateTrajectory(
+      ReadTrajectory(scene), ReadTrajectory(scene / "ground_truth" / "frames.csv"));
+  EXPECT_EQ(m.matched, 9);
+  EXPECT_LT(m.ate_rigid_rmse_m, 0.02);
+  std::printf("TUM fr1/desk (9 frames) ATE %.2f cm after a rigid fit\n", 100 * m.ate_rigid_rmse_m);
+}
+
+TEST(RealRecon, StrayDepthOnlyCaptureIntegrates) {
+  SL_REQUIRE_SHARED_DATA("stray-eyeq-capture-a");
+  TempDir dir;
+  const fs::path scene =
+      ImportAndIntegrate(dir, testing::SharedRealDataDir() / "stray-eyeq-capture-a");
+  const nlohmann::json report = Report(scene);
+  EXPECT_EQ(report["poses"]["mode"], "refine");
+  EXPECT_EQ(report["poses"]["registration"], "point-to-plane-icp");
+  EXPECT_GT(report["poses"]["keyframes"].size(), 20u);
+  EXPECT_EQ(report["frames"]["fused"], 580);
+  const Mesh mesh = ReadMesh(scene / "scene" / "integrated.ply");
+  EXPECT_GT(mesh.triangles.size(), 100000u);
+  EXPECT_FALSE(mesh.HasColors()) << "a depth-only mesh has no vertex colours";
+  EXPECT_TRUE(mesh.HasNormals());
+}
+
+}  // namespace
+}  // namespace scenelabel
