@@ -59,6 +59,7 @@ function(scenelabel_test name)
 endfunction()
 
 add_subdirectory(src/scenelabel)
+add_subdirectory(bench)
 if(SCENELABEL_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -92,6 +92,9 @@ void AddMesh(CLI::App* eval) {
       ->required();
   cmd->add_option("reference", args->reference,
                   "Reference mesh (PLY); default: the scene's ground_truth/scene.ply");
+  cmd->add_option("--scene", args->scene,
+                  "Scene whose cameras decide the observed part of the reference (default: the "
+                  "scene given as mesh)");
   cmd->add_option("--threshold", args->threshold, "Completeness distance, metres")
       ->capture_default_str();
   cmd->add_option("--max-depth", args->max_depth,
@@ -102,9 +105,13 @@ void AddMesh(CLI::App* eval) {
     fs::path reference = args->reference;
     std::vector<Rigid3d> poses;
     PinholeCamera camera;
+    fs::path scene = args->scene;
     if (fs::is_directory(mesh_path)) {
-      const SceneLayout layout(mesh_path);
-      mesh_path = layout.IntegratedMesh();
+      if (scene.empty()) scene = mesh_path;
+      mesh_path = SceneLayout(mesh_path).IntegratedMesh();
+    }
+    if (!scene.empty()) {
+      const SceneLayout layout(scene);
       if (reference.empty()) reference = layout.GroundTruthDir() / "scene.ply";
       // The observed part of the reference: what the true (else the estimated) cameras saw.
       const Trajectory t = ReadTrajectory(fs::exists(layout.GroundTruthFrames())

@@ -6,6 +6,7 @@
 
 #include "scenelabel/recon/pose_graph.h"
 #include "scenelabel/recon/registration.h"
+#include "scenelabel/recon/scene_frames.h"
 #include "scenelabel/recon/trajectory_metrics.h"
 #include "scenelabel/recon/tsdf_volume.h"
 #include "scenelabel/render/ray_caster.h"
@@ -282,6 +283,37 @@ TEST(Registration, HybridOdometryRecoversAKnownMotion) {
   ASSERT_TRUE(g.converged);
   EXPECT_LT((g.target_from_source.translation - truth.translation).norm(), 0.005);
   EXPECT_LT(RotationAngle(g.target_from_source.rotation, truth.rotation), 0.005);
+}
+
+TEST(FilterDepthEdges, DropsPixelsOnDepthStepsOnly) {
+  cv::Mat depth(10, 10, CV_32FC1, cv::Scalar(1.0f));
+  depth(cv::Rect(5, 0, 5, 10)).setTo(2.0f);  // a 1 m step between columns 4 and 5
+  depth.at<float>(0, 0) = 0.0f;              // invalid stays invalid, neighbours unaffected
+  FilterDepthEdges(&depth, 0.04);
+  for (int row = 0; row < 10; ++row) {
+    for (int col = 0; col < 10; ++col) {
+      const bool edge = col == 4 || col == 5;
+      if (row == 0 && col == 0) EXPECT_EQ(depth.at<float>(row, col), 0.0f);
+      else if (edge) EXPECT_EQ(depth.at<float>(row, col), 0.0f) << row << "," << col;
+      else EXPECT_GT(depth.at<float>(row, col), 0.0f) << row << "," << col;
+    }
+  }
+}
+
+TEST(MeasureAlignment, ScoresIdentityAndAWrongPose) {
+  RgbdFrame f;
+  f.camera = SmallCamera();
+  f.depth = cv::Mat(f.camera.height, f.camera.width, CV_32FC1, cv::Scalar(1.5f));
+  Matrix6d info;
+  AlignmentStats s = MeasureAlignment(f, f, Rigid3d(), 0.02, 1, &info);
+  EXPECT_DOUBLE_EQ(s.overlap, 1.0);
+  EXPECT_DOUBLE_EQ(s.fitness, 1.0);
+  EXPECT_DOUBLE_EQ(s.rmse, 0.0);
+  EXPECT_NEAR(info(3, 3), 1.0, 1e-12);  // translation block: one per inlier
+  // Moved 5 cm along the optical axis: no pixel within 2 cm of the plane.
+  s = MeasureAlignment(f, f, Rigid3d(Eigen::Quaterniond::Identity(), {0, 0, 0.05}), 0.02, 1);
+  EXPECT_GT(s.overlap, 0.9);
+  EXPECT_EQ(s.inliers, 0);
 }
 
 }  // namespace
