@@ -70,6 +70,9 @@ void AddIntegrateCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--min-weight", o.min_weight, "Mesh voxels observed at least this many times")
       ->capture_default_str();
+  cmd->add_option("--min-component", o.min_component_triangles,
+                  "Remove disconnected mesh pieces with fewer triangles (0 keeps all)")
+      ->capture_default_str();
   cmd->add_option("--fuse-every", o.fuse_every, "Fuse every N-th frame (poses are kept for all)")
       ->capture_default_str();
   cmd->add_flag("!--no-cloud", o.write_cloud, "Do not write scene/cloud.ply");

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "scenelabel/io/ply_io.h"
+#include "scenelabel/recon/mesh_clean.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
@@ -159,6 +160,7 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
   const auto t_mesh = Clock::now();
   Mesh mesh = volume.ExtractMesh(options.min_weight);
   if (!frames.has_color()) mesh.colors.clear();  // depth-only: no black vertex colours
+  const MeshCleanStats clean = RemoveSmallComponents(&mesh, options.min_component_triangles);
   const double seconds_mesh = Since(t_mesh);
   if (mesh.triangles.empty()) {
     throw InputError(scene.string(), "",
@@ -235,7 +237,12 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
         {"color_size", {color_camera.width, color_camera.height}},
         {"blocks", volume.num_blocks()},
         {"memory_mb", volume.MemoryBytes() / 1e6}}},
-      {"mesh", {{"vertices", mesh.vertices.size()}, {"triangles", mesh.triangles.size()}}},
+      {"mesh",
+       {{"vertices", mesh.vertices.size()},
+        {"triangles", mesh.triangles.size()},
+        {"components", clean.components - clean.removed_components},
+        {"removed_small_components", clean.removed_components},
+        {"removed_triangles", clean.removed_triangles}}},
       {"per_frame", per_frame_json},
       {"seconds",
        {{"load", mapping.seconds_load},

@@ -18,6 +18,7 @@ struct IntegrateOptions {
   FrameLoadOptions frames;
   float min_weight = 2.0f;  // voxels observed fewer times are not meshed
   int fuse_every = 1;       // fuse every n-th frame (poses are still estimated for all)
+  size_t min_component_triangles = 100;  // smaller disconnected mesh pieces are removed
   bool write_cloud = true;
 
   void Validate() const;  // throws InputError naming the option

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <numeric>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -319,7 +320,6 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
 
   // Loop closure candidates: earlier keyframes that the prior says overlap this one.
   const auto t_reg = Clock::now();
-  std::vector<std::pair<int, int>> appearance_pairs;
   if (options.loop_closure && num_kf > 2) {
     for (int b = 2; b < num_kf; ++b) {
       std::vector<std::pair<int, double>> scored;
@@ -346,19 +346,54 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
       }
     }
   }
-  // Register all pairs that still need it, in parallel.
   std::vector<std::optional<Features>> features(num_kf);
   const bool can_use_features = options.use_features && hybrid;
   if (can_use_features) {
     tbb::parallel_for(0, num_kf, [&](int k) { features[k] = ComputeFeatures(kf_frames[k]); });
   }
+  // Appearance candidates when tracking from scratch: keyframes the tracked poses do not bring
+  // together (they may have drifted) but whose ORB features match; their initial guess comes
+  // from PnP on the matches. (Device odometry drifts too little for this to add loops.)
+  if (options.loop_closure && can_use_features && mode == PoseMode::kSlam && num_kf > 3) {
+    std::vector<std::vector<char>> paired(num_kf, std::vector<char>(num_kf, 0));
+    for (const PairJob& job : jobs) paired[job.a][job.b] = 1;
+    std::vector<std::pair<int, int>> pairs;
+    for (int b = 3; b < num_kf; ++b)
+      for (int a = 0; a + 3 <= b; ++a)
+        if (!paired[a][b]) pairs.emplace_back(a, b);
+    std::vector<std::optional<Rigid3d>> guess(pairs.size());
+    std::vector<int> matches(pairs.size(), 0);
+    tbb::parallel_for(size_t{0}, pairs.size(), [&](size_t p) {
+      const auto [a, b] = pairs[p];
+      guess[p] = FeaturePose(*features[a], *features[b], kf_frames[b].camera, &matches[p]);
+    });
+    std::vector<int> per_kf(num_kf, 0);
+    std::vector<size_t> order(pairs.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return matches[x] > matches[y]; });
+    for (size_t p : order) {
+      const auto [a, b] = pairs[p];
+      if (!guess[p] || matches[p] < options.min_appearance_matches) continue;
+      if (per_kf[b] >= 2) continue;
+      ++per_kf[b];
+      PairJob job;
+      job.a = a;
+      job.b = b;
+      job.kind = "appearance";
+      job.init = *guess[p];
+      jobs.push_back(job);
+    }
+  }
+  // Register all pairs that still need it, in parallel.
   auto gate = [&](PairJob& job) {
     const RegistrationResult& r = job.result;
     if (!r.converged) return std::string("did not converge");
     if (r.stats.overlap < options.min_overlap) return std::string("too little overlap");
     if (r.stats.fitness < options.min_fitness) return std::string("low fitness");
     if (r.stats.rmse > options.max_rmse_m) return std::string("high rmse");
-    const Rigid3d dev = job.init.Inverse() * r.target_from_source;
+    // Checked against the prior poses (for appearance pairs too: their PnP guess only seeds it).
+    const Rigid3d prior_rel = prior[kf[job.b]].Inverse() * prior[kf[job.a]];
+    const Rigid3d dev = prior_rel.Inverse() * r.target_from_source;
     const double dist = (prior[kf[job.a]].translation - prior[kf[job.b]].translation).norm();
     const double t_gate = mode == PoseMode::kRefine ? 0.04 + 0.04 * dist : 0.3 + 0.1 * dist;
     const double r_gate = (mode == PoseMode::kRefine ? 3.0 + 2.0 * dist : 15.0) * kDeg;

@@ -26,7 +26,9 @@ struct MappingOptions {
   bool loop_closure = true;
   int loop_candidates_per_keyframe = 6;
   double min_candidate_overlap = 0.3;
-  bool use_features = true;  // ORB + PnP when registration from the prior fails
+  bool use_features = true;  // ORB + PnP when registration from the prior fails, and for
+                             // appearance loop candidates
+  int min_appearance_matches = 60;
   // Acceptance of a registration.
   double min_fitness = 0.7;
   double min_overlap = 0.25;

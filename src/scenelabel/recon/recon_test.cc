@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "scenelabel/recon/mesh_clean.h"
 #include "scenelabel/recon/pose_graph.h"
 #include "scenelabel/recon/registration.h"
 #include "scenelabel/recon/scene_frames.h"
@@ -283,6 +284,28 @@ TEST(Registration, HybridOdometryRecoversAKnownMotion) {
   ASSERT_TRUE(g.converged);
   EXPECT_LT((g.target_from_source.translation - truth.translation).norm(), 0.005);
   EXPECT_LT(RotationAngle(g.target_from_source.rotation, truth.rotation), 0.005);
+}
+
+TEST(RemoveSmallComponents, DropsFloatersAndCompactsVertices) {
+  Mesh mesh;
+  auto strip = [&](int triangles, float x0) {  // a connected strip of triangles
+    const int base = static_cast<int>(mesh.vertices.size());
+    for (int i = 0; i < triangles + 2; ++i)
+      mesh.vertices.emplace_back(x0 + 0.01f * i, float(i % 2), 0.f);
+    for (int i = 0; i < triangles; ++i) mesh.triangles.emplace_back(base + i, base + i + 1, base + i + 2);
+  };
+  strip(150, 0.f);
+  strip(5, 10.f);
+  strip(3, 20.f);
+  mesh.ComputeVertexNormals();
+  const MeshCleanStats s = RemoveSmallComponents(&mesh, 100);
+  EXPECT_EQ(s.components, 3u);
+  EXPECT_EQ(s.removed_components, 2u);
+  EXPECT_EQ(s.removed_triangles, 8u);
+  EXPECT_EQ(mesh.triangles.size(), 150u);
+  EXPECT_EQ(mesh.vertices.size(), 152u);
+  EXPECT_EQ(mesh.normals.size(), 152u);
+  for (const auto& t : mesh.triangles) EXPECT_LT(t.maxCoeff(), 152);
 }
 
 TEST(FilterDepthEdges, DropsPixelsOnDepthStepsOnly) {
