@@ -4,6 +4,9 @@ ASAN_BUILD ?= build-asan
 JOBS ?= $(shell nproc)
 DEMO ?= demo-out
 SCENELABEL = $(BUILD)/bin/scenelabel
+# Long accuracy runs (hundreds of frames through integrate) that `make test` covers; under the
+# sanitizers they would take tens of minutes. Everything else runs in both suites.
+SANITIZE_SKIP = ^(IntegrateAccuracyE2E|RealRecon)\.
 
 .PHONY: all deps build test demo bench format lint sanitize-test clean
 
@@ -38,7 +41,7 @@ sanitize-test: deps
 	cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSCENELABEL_SANITIZE=ON
 	cmake --build $(ASAN_BUILD) -j $(JOBS)
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=0:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-		ctest --output-on-failure -j $(JOBS)
+		ctest --output-on-failure -j $(JOBS) -E '$(SANITIZE_SKIP)'
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)

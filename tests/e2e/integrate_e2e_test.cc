@@ -28,44 +28,53 @@ nlohmann::json ReadJson(const fs::path& path) {
   return nlohmann::json::parse(ReadTextFile(path));
 }
 
-// Synthesizes a capture once per test binary and imports it in several ways.
+// The captures are synthesized once per test process, when a test first asks for them: a
+// 300-frame one (default noise and drift, 256x192 depth, small colour for speed) for accuracy, and
+// a 20-frame one for the bad-input and bookkeeping cases.
 class IntegrateE2E : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = new TempDir();
-    const fs::path cap = dir_->path() / "cap";
-    // 300 frames, default noise and drift, default 256x192 depth; small colour for speed.
-    CliResult r = RunCli({"synth", cap.string(), "--seed", "5", "--frames", "300", "--width", "320",
-                          "--height", "240", "-q"});
-    ok_ = r.exit_code == 0;
-    error_ = r.err;
-    if (!ok_) return;
-    r = RunCli({"import", cap.string(), "--out", (dir_->path() / "ds").string(), "-q"});
-    ok_ = r.exit_code == 0;
-    error_ += r.err;
-    // A small one for the bad-input cases.
-    const fs::path tiny = dir_->path() / "tiny";
-    r = RunCli({"synth", tiny.string(), "--seed", "2", "--frames", "20", "--width", "160",
-                "--height", "120", "--depth-width", "128", "--depth-height", "96", "-q"});
-    ok_ = ok_ && r.exit_code == 0;
-    error_ += r.err;
-  }
   static void TearDownTestSuite() {
     delete dir_;
     dir_ = nullptr;
   }
-  void SetUp() override { ASSERT_TRUE(ok_) << error_; }
+  static const fs::path& Dir() {
+    if (!dir_) dir_ = new TempDir();
+    return dir_->path();
+  }
+  // Runs `args` once per process; later calls return the first result.
+  static void Once(bool* done, std::string* error, const std::vector<std::vector<std::string>>& runs) {
+    if (*done) return;
+    *done = true;
+    for (const auto& args : runs) {
+      const CliResult r = RunCli(args);
+      if (r.exit_code != 0) *error += r.err + "\n";
+    }
+  }
+  fs::path BigScene() {
+    Once(&big_done_, &big_error_,
+         {{"synth", (Dir() / "cap").string(), "--seed", "5", "--frames", "300", "--width", "320",
+           "--height", "240", "-q"},
+          {"import", (Dir() / "cap").string(), "--out", (Dir() / "ds").string(), "-q"}});
+    EXPECT_TRUE(big_error_.empty()) << big_error_;
+    return Dir() / "ds" / "cap";
+  }
+  fs::path TinyCapture() {
+    Once(&tiny_done_, &tiny_error_,
+         {{"synth", (Dir() / "tiny").string(), "--seed", "2", "--frames", "20", "--width", "160",
+           "--height", "120", "--depth-width", "128", "--depth-height", "96", "-q"}});
+    EXPECT_TRUE(tiny_error_.empty()) << tiny_error_;
+    return Dir() / "tiny";
+  }
 
-  fs::path Scene() const { return dir_->path() / "ds" / "cap"; }
-  // A fresh copy of the imported synthetic scene that a test may change.
+  // A fresh copy of the imported 300-frame scene that a test may change.
   fs::path CopyScene(const std::string& name) {
     const fs::path to = work_.path() / name;
-    testing::CopyTree(Scene(), to);
+    testing::CopyTree(BigScene(), to);
     fs::remove_all(to / "scene");
     return to;
   }
   fs::path ImportTiny(const std::string& name, std::vector<std::string> extra = {}) {
-    std::vector<std::string> args = {"import", (dir_->path() / "tiny").string(), "--out",
+    std::vector<std::string> args = {"import", TinyCapture().string(), "--out",
                                      (work_.path() / name).string(), "-q"};
     args.insert(args.end(), extra.begin(), extra.end());
     const CliResult r = RunCli(args);
@@ -91,15 +100,21 @@ class IntegrateE2E : public ::testing::Test {
   }
 
   static TempDir* dir_;
-  static bool ok_;
-  static std::string error_;
+  static bool big_done_, tiny_done_;
+  static std::string big_error_, tiny_error_;
   TempDir work_;
 };
 TempDir* IntegrateE2E::dir_ = nullptr;
-bool IntegrateE2E::ok_ = false;
-std::string IntegrateE2E::error_;
+bool IntegrateE2E::big_done_ = false;
+bool IntegrateE2E::tiny_done_ = false;
+std::string IntegrateE2E::big_error_;
+std::string IntegrateE2E::tiny_error_;
 
-TEST_F(IntegrateE2E, RefinedPosesBeatOdometryAndMeshIsAccurate) {
+// The accuracy cases (300 frames each): in `make test`, not in the sanitizer suite, which would
+// take tens of minutes over them (see Makefile).
+using IntegrateAccuracyE2E = IntegrateE2E;
+
+TEST_F(IntegrateAccuracyE2E, RefinedPosesBeatOdometryAndMeshIsAccurate) {
   const fs::path scene = CopyScene("refine");
   const CliResult r = RunCli({"integrate", scene.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -171,7 +186,7 @@ TEST_F(IntegrateE2E, RefinedPosesBeatOdometryAndMeshIsAccurate) {
 }
 
 TEST_F(IntegrateE2E, SkipMappingKeepsFramesCsvPoses) {
-  const fs::path scene = CopyScene("keep");
+  const fs::path scene = ImportTiny("keep");
   const CliResult r = RunCli({"integrate", scene.string(), "--skip-mapping", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<Rigid3d> poses = ReadTrajectoryLog(scene / "scene" / "trajectory.log");
@@ -183,17 +198,18 @@ TEST_F(IntegrateE2E, SkipMappingKeepsFramesCsvPoses) {
   EXPECT_EQ(report["poses"]["refined"], false);
 }
 
-TEST_F(IntegrateE2E, DepthOnlySceneRefinesWithIcp) {
+TEST_F(IntegrateAccuracyE2E, DepthOnlySceneRefinesWithIcp) {
   // The capture without rgb.mp4 imports as a depth-only scene.
   const fs::path capture = work_.path() / "nocolor";
-  testing::CopyTree(dir_->path() / "cap", capture);
+  BigScene();
+  testing::CopyTree(Dir() / "cap", capture);
   fs::remove(capture / "rgb.mp4");
   CliResult r = RunCli({"import", capture.string(), "--out", (work_.path() / "ds").string(), "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const fs::path scene = work_.path() / "ds" / "nocolor";
   // Without rgb.mp4 the importer takes camera_matrix.csv to be for Stray's 1920x1440 colour; this
   // capture's colour was 320x240, so give the scene its true intrinsics.
-  fs::copy_file(Scene() / "camera_intrinsics.json", scene / "camera_intrinsics.json",
+  fs::copy_file(BigScene() / "camera_intrinsics.json", scene / "camera_intrinsics.json",
                 fs::copy_options::overwrite_existing);
   r = RunCli({"integrate", scene.string(), "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -206,8 +222,9 @@ TEST_F(IntegrateE2E, DepthOnlySceneRefinesWithIcp) {
   EXPECT_FALSE(ReadMesh(scene / "scene" / "integrated.ply").triangles.empty());
 }
 
-TEST_F(IntegrateE2E, SceneWithoutPosesIsTracked) {
-  const fs::path capture = dir_->path() / "cap";
+TEST_F(IntegrateAccuracyE2E, SceneWithoutPosesIsTracked) {
+  BigScene();
+  const fs::path capture = Dir() / "cap";
   const fs::path ds = work_.path() / "ds";
   CliResult r = RunCli({"import", capture.string(), "--out", ds.string(), "--no-poses", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -271,7 +288,7 @@ TEST_F(IntegrateE2E, BadInputGivesOneLineAndNoSceneFolder) {
   {
     const fs::path scene = ImportTiny("missingframe");
     fs::remove(scene / "depth" / "000003.png");
-    ExpectBadInput(scene, scene / "depth", "one depth PNG per row");
+    ExpectBadInput(scene, scene / "depth", "missing 000003.png");
   }
   {
     const fs::path scene = ImportTiny("wrongsize");

@@ -30,6 +30,8 @@ std::string FirstFew(const std::vector<std::string>& items) {
 }
 
 // Every frame has a file in `dir` and there are no others.
+}  // namespace
+
 void CheckFolderMatchesFrames(const fs::path& dir, const std::string& extension,
                               const std::vector<FrameRecord>& frames, const fs::path& frames_csv) {
   if (!fs::is_directory(dir)) throw InputError(dir.string(), "", "folder not found");
@@ -51,8 +53,6 @@ void CheckFolderMatchesFrames(const fs::path& dir, const std::string& extension,
         "expected only files listed in " + frames_csv.string() + ", got extra " + FirstFew(extra));
   }
 }
-
-}  // namespace
 
 SceneSummary CheckScene(const fs::path& scene, const SceneCheckOptions& options) {
   if (!fs::is_directory(scene)) throw InputError(scene.string(), "", "scene folder not found");

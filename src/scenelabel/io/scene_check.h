@@ -31,6 +31,12 @@ struct SceneCheckOptions {
   bool decode_depth = true;  // decode every depth PNG (catches corrupt files); else headers only
 };
 
+// One file `<frame stem><extension>` in `dir` per row of frames.csv and no others; throws
+// InputError naming `dir` and the first missing or extra files.
+void CheckFolderMatchesFrames(const std::filesystem::path& dir, const std::string& extension,
+                              const std::vector<FrameRecord>& frames,
+                              const std::filesystem::path& frames_csv);
+
 // Checks that frames.csv, camera_intrinsics.json and the image folders agree: one colour and one
 // depth file per frames.csv row and no others, image sizes equal to the intrinsics, poses finite
 // with unit quaternions, trajectory.log (when present) one pose per frame, annotations parse.

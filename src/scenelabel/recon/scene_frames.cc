@@ -4,26 +4,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include "scenelabel/io/image_io.h"
+#include "scenelabel/io/scene_check.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/text.h"
 
 namespace scenelabel {
 namespace fs = std::filesystem;
-
-namespace {
-
-// The stems of `dir`'s files with extension `ext`, sorted.
-std::vector<std::string> Stems(const fs::path& dir, const std::string& ext) {
-  std::vector<std::string> stems;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    if (entry.is_regular_file() && entry.path().extension() == ext)
-      stems.push_back(entry.path().stem().string());
-  }
-  std::sort(stems.begin(), stems.end());
-  return stems;
-}
-
-}  // namespace
 
 void FilterDepthEdges(cv::Mat* depth_m, double relative) {
   SL_CHECK(depth_m && depth_m->type() == CV_32FC1);
@@ -65,23 +51,9 @@ SceneFrames::SceneFrames(const fs::path& scene, const FrameLoadOptions& options)
   if (!fs::is_directory(layout_.DepthDir()))
     throw InputError(layout_.DepthDir().string(), "", "expected a depth/ folder: integrate needs depth");
   for (const auto& r : records_) stems_.push_back(FrameStem(r.frame));
-  const std::vector<std::string> depth = Stems(layout_.DepthDir(), ".png");
-  if (depth != stems_) {
-    throw InputError(layout_.DepthDir().string(), "",
-                     "expected one depth PNG per row of frames.csv (" +
-                         std::to_string(stems_.size()) + "), found " +
-                         std::to_string(depth.size()) + " that do not match");
-  }
+  CheckFolderMatchesFrames(layout_.DepthDir(), ".png", records_, layout_.FramesCsv());
   has_color_ = fs::is_directory(layout_.ColorDir()) && info_.has_color;
-  if (has_color_) {
-    const std::vector<std::string> color = Stems(layout_.ColorDir(), ".jpg");
-    if (color != stems_) {
-      throw InputError(layout_.ColorDir().string(), "",
-                       "expected one colour JPEG per row of frames.csv (" +
-                           std::to_string(stems_.size()) + "), found " +
-                           std::to_string(color.size()) + " that do not match");
-    }
-  }
+  if (has_color_) CheckFolderMatchesFrames(layout_.ColorDir(), ".jpg", records_, layout_.FramesCsv());
   has_confidence_ = options_.confidence_threshold > 0 && fs::is_directory(layout_.ConfidenceDir());
   depth_camera_ = intrinsics_.DepthCamera();
   // Probe the first depth image's size against the intrinsics.
