@@ -217,22 +217,25 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
       jobs.push_back(job);
     }
   } else {
-    // Tracking: every frame against the current keyframe.
+    // Tracking: every frame against the current keyframe. Frames are loaded in parallel a chunk
+    // at a time and released once tracked (keyframes keep theirs), so memory stays bounded.
+    constexpr int kChunk = 64;
     std::vector<RgbdFrame> loaded(n);
-    {
-      Progress progress("load frames", n);
-      tbb::parallel_for(0, n, [&](int i) {
-        loaded[i] = frames.LoadWorking(i, hybrid);
-        progress.Advance();
-      });
-    }
-    out.seconds_load = Since(t_load);
     const auto t_track = Clock::now();
     Progress progress("track", n);
-    std::unique_ptr<RegistrationFrame> current;
     Rigid3d kf_from_previous;
     int lost_in_a_row = 0;
     for (int i = 0; i < n; ++i, progress.Advance()) {
+      if (i % kChunk == 0) {
+        const auto t_chunk = Clock::now();
+        tbb::parallel_for(i, std::min(n, i + kChunk),
+                          [&](int j) { loaded[j] = frames.LoadWorking(j, hybrid); });
+        out.seconds_load += Since(t_chunk);
+      }
+      struct Release {
+        RgbdFrame& frame;
+        ~Release() { frame = RgbdFrame(); }
+      } release{loaded[i]};
       if (ValidFraction(loaded[i].depth) < 0.05) {
         out.dropped_reason[i] = "too little valid depth";
         continue;
@@ -309,7 +312,7 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
       }
     }
     progress.Finish();
-    out.seconds_tracking = Since(t_track);
+    out.seconds_tracking = Since(t_track) - out.seconds_load;
   }
   const int num_kf = static_cast<int>(kf.size());
   out.keyframes = kf;
