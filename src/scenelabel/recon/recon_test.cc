@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "scenelabel/recon/features.h"
 #include "scenelabel/recon/mesh_clean.h"
 #include "scenelabel/recon/pose_graph.h"
 #include "scenelabel/recon/registration.h"
@@ -284,6 +285,70 @@ TEST(Registration, HybridOdometryRecoversAKnownMotion) {
   ASSERT_TRUE(g.converged);
   EXPECT_LT((g.target_from_source.translation - truth.translation).norm(), 0.005);
   EXPECT_LT(RotationAngle(g.target_from_source.rotation, truth.rotation), 0.005);
+}
+
+TEST(Features, PnpOnOrbMatchesRecoversAWideMotion) {
+  // A room whose walls carry a blocky random texture (corners for ORB), seen from two poses
+  // 25 cm and 12 degrees apart: too far for dense registration from identity.
+  Mesh room;
+  auto quad = [&](Eigen::Vector3f a, Eigen::Vector3f b, Eigen::Vector3f c, Eigen::Vector3f d) {
+    const int base = static_cast<int>(room.vertices.size());
+    room.vertices.insert(room.vertices.end(), {a, b, c, d});
+    room.triangles.emplace_back(base, base + 1, base + 2);
+    room.triangles.emplace_back(base, base + 2, base + 3);
+  };
+  quad({-3, -2, 3}, {3, -2, 3}, {3, 2, 3}, {-3, 2, 3});
+  quad({-3, 1, 0}, {3, 1, 0}, {3, 1, 3}, {-3, 1, 3});
+  quad({-1.5, -2, 0}, {-1.5, -2, 3}, {-1.5, 2, 3}, {-1.5, 2, 0});
+  RayCaster caster;
+  caster.AddMesh(room);
+  caster.Commit();
+  PinholeCamera cam;
+  cam.width = 320;
+  cam.height = 240;
+  cam.fx = cam.fy = 260;
+  cam.cx = 159.5;
+  cam.cy = 119.5;
+  auto texture = [](const Eigen::Vector3d& p) {
+    const auto cell = [](double x) { return static_cast<int64_t>(std::floor(x / 0.06)); };
+    uint64_t h = static_cast<uint64_t>(cell(p.x()) * 73856093 ^ cell(p.y()) * 19349663 ^ cell(p.z()) * 83492791);
+    h ^= h >> 13;
+    h *= 0x5bd1e995;
+    h ^= h >> 15;
+    return 0.15f + 0.7f * static_cast<float>(h % 1000) / 1000.0f;
+  };
+  auto render = [&](const Rigid3d& pose) {
+    HitImage hits;
+    caster.Render(cam, pose, &hits);
+    RgbdFrame f;
+    f.camera = cam;
+    f.depth = cv::Mat(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
+    f.gray = cv::Mat(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
+    for (int v = 0; v < cam.height; ++v) {
+      for (int u = 0; u < cam.width; ++u) {
+        const size_t k = hits.Index(v, u);
+        if (hits.depth[k] <= 0) continue;
+        f.depth.at<float>(v, u) = hits.depth[k];
+        f.gray.at<float>(v, u) = texture(pose * cam.Unproject({double(u), double(v)}, hits.depth[k]));
+      }
+    }
+    return f;
+  };
+  const Rigid3d a = Pose(0, {0, 0, 0});
+  const Rigid3d b = Pose(12, {0.25, 0.0, 0.05});
+  const Features fa = ComputeFeatures(render(a)), fb = ComputeFeatures(render(b));
+  ASSERT_GT(fa.descriptors.rows, 100);
+  int matches = 0;
+  const std::optional<Rigid3d> guess = FeaturePose(fa, fb, cam, &matches);
+  ASSERT_TRUE(guess.has_value()) << matches << " matches";
+  const Rigid3d truth = b.Inverse() * a;
+  EXPECT_LT((guess->translation - truth.translation).norm(), 0.03);
+  EXPECT_LT(RotationAngle(guess->rotation, truth.rotation), 1.5 * M_PI / 180);
+  // Depth-only frames have no features, and no pose comes from them.
+  RgbdFrame depth_only = render(a);
+  depth_only.gray.release();
+  EXPECT_EQ(ComputeFeatures(depth_only).descriptors.rows, 0);
+  EXPECT_FALSE(FeaturePose(ComputeFeatures(depth_only), fb, cam, &matches).has_value());
 }
 
 TEST(RemoveSmallComponents, DropsFloatersAndCompactsVertices) {
