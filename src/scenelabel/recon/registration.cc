@@ -146,14 +146,38 @@ RegistrationFrame::~RegistrationFrame() = default;
 
 namespace {
 
+// The source points that `transform` puts inside the target's view, on or near its depth. ICP
+// would match the others (seen by the source only) to the target's border and pull the estimate
+// towards too little motion.
+std::shared_ptr<o3d::geometry::PointCloud> InTargetView(const o3d::geometry::PointCloud& source,
+                                                        const RgbdFrame& target,
+                                                        const Eigen::Matrix4d& transform,
+                                                        double gate) {
+  std::vector<size_t> keep;
+  const PinholeCamera& c = target.camera;
+  for (size_t k = 0; k < source.points_.size(); ++k) {
+    const Eigen::Vector3d q = transform.topLeftCorner<3, 3>() * source.points_[k] +
+                              transform.topRightCorner<3, 1>();
+    if (q.z() <= 0.05) continue;
+    const Eigen::Vector2d uv = c.Project(q);
+    const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+    if (u < 2 || v < 2 || u >= c.width - 2 || v >= c.height - 2) continue;
+    const float d = target.depth.at<float>(v, u);
+    if (d > 0 && std::abs(d - q.z()) < gate) keep.push_back(k);
+  }
+  return source.SelectByIndex(keep);
+}
+
 // Point-to-plane ICP from `transform`, coarse to fine.
 bool RefineIcp(const std::vector<std::shared_ptr<o3d::geometry::PointCloud>>& sc,
                const std::vector<std::shared_ptr<o3d::geometry::PointCloud>>& tc,
-               const std::vector<double>& voxels, Eigen::Matrix4d* transform) {
+               const std::vector<double>& voxels, const RgbdFrame& target,
+               Eigen::Matrix4d* transform) {
   for (size_t level = 0; level < sc.size(); ++level) {
-    if (sc[level]->points_.size() < 30 || tc[level]->points_.size() < 30) return false;
+    const auto source = InTargetView(*sc[level], target, *transform, 0.1);
+    if (source->points_.size() < 30 || tc[level]->points_.size() < 30) return false;
     const auto r = o3d::pipelines::registration::RegistrationICP(
-        *sc[level], *tc[level], voxels[level] * 1.5, *transform,
+        *source, *tc[level], voxels[level] * 1.5, *transform,
         o3d::pipelines::registration::TransformationEstimationPointToPlane(),
         o3d::pipelines::registration::ICPConvergenceCriteria(1e-7, 1e-7, 30));
     if (!r.transformation_.allFinite() || r.fitness_ <= 0) return false;
@@ -185,7 +209,7 @@ RegistrationResult Register(const RegistrationFrame& source, const RegistrationF
     transform = odometry;
   } else {
     SL_CHECK(!sc.empty() && sc.size() == tc.size());
-    if (!RefineIcp(sc, tc, source.impl_->voxels, &transform)) return result;
+    if (!RefineIcp(sc, tc, source.impl_->voxels, target.frame(), &transform)) return result;
   }
   result.target_from_source = ToRigid(transform);
   result.converged = true;
