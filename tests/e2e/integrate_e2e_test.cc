@@ -214,7 +214,7 @@ TEST_F(IntegrateAccuracyE2E, DepthOnlySceneRefinesWithIcp) {
   r = RunCli({"integrate", scene.string(), "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json report = ReadJson(scene / "scene" / "integrate_report.json");
-  EXPECT_EQ(report["poses"]["registration"], "point-to-plane-icp");
+  EXPECT_EQ(report["poses"]["registration"], "icp");
   const Trajectory truth = ReadTrajectory(scene / "ground_truth" / "frames.csv");
   const double refined = EvaluateTrajectory(ReadTrajectory(scene), truth).ate_rmse_m;
   const double odometry = EvaluateTrajectory(ReadTrajectory(scene / "frames.csv"), truth).ate_rmse_m;

@@ -38,7 +38,7 @@ TEST(RealRecon, SevenScenesTrackedWithoutItsPosesWithin3cm) {
       dir, testing::SharedRealDataDir() / "7scenes-redkitchen-tsdffusion", {"--no-poses"});
   EXPECT_EQ(Report(scene)["poses"]["mode"], "slam");
   // Depth and colour of 7-Scenes are not registered: geometry only.
-  EXPECT_EQ(Report(scene)["poses"]["registration"], "point-to-plane-icp");
+  EXPECT_EQ(Report(scene)["poses"]["registration"], "icp");
   const TrajectoryMetrics m = EvaluateTrajectory(
       ReadTrajectory(scene), ReadTrajectory(scene / "ground_truth" / "frames.csv"));
   EXPECT_EQ(m.matched, 300);
@@ -66,7 +66,7 @@ TEST(RealRecon, StrayDepthOnlyCaptureIntegrates) {
       ImportAndIntegrate(dir, testing::SharedRealDataDir() / "stray-eyeq-capture-a");
   const nlohmann::json report = Report(scene);
   EXPECT_EQ(report["poses"]["mode"], "refine");
-  EXPECT_EQ(report["poses"]["registration"], "point-to-plane-icp");
+  EXPECT_EQ(report["poses"]["registration"], "icp");
   EXPECT_GT(report["poses"]["keyframes"].size(), 20u);
   EXPECT_EQ(report["frames"]["fused"], 580);
   const Mesh mesh = ReadMesh(scene / "scene" / "integrated.ply");

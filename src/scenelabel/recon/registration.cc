@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <open3d/pipelines/registration/GeneralizedICP.h>
 #include <opencv2/imgproc.hpp>
 #include <cstdlib>
 
@@ -22,7 +23,7 @@ namespace scenelabel {
 namespace o3d = open3d;
 
 const char* RegistrationMethodName(RegistrationMethod method) {
-  return method == RegistrationMethod::kHybrid ? "rgbd-hybrid" : "point-to-plane-icp";
+  return method == RegistrationMethod::kHybrid ? "rgbd-hybrid" : "icp";
 }
 
 AlignmentStats MeasureAlignment(const RgbdFrame& source, const RgbdFrame& target,
@@ -168,7 +169,7 @@ std::shared_ptr<o3d::geometry::PointCloud> InTargetView(const o3d::geometry::Poi
   return source.SelectByIndex(keep);
 }
 
-// Point-to-plane ICP from `transform`, coarse to fine.
+// ICP from `transform`, coarse to fine: point-to-plane, then generalized ICP.
 bool RefineIcp(const std::vector<std::shared_ptr<o3d::geometry::PointCloud>>& sc,
                const std::vector<std::shared_ptr<o3d::geometry::PointCloud>>& tc,
                const std::vector<double>& voxels, const RgbdFrame& target,
@@ -176,7 +177,13 @@ bool RefineIcp(const std::vector<std::shared_ptr<o3d::geometry::PointCloud>>& sc
   for (size_t level = 0; level < sc.size(); ++level) {
     const auto source = InTargetView(*sc[level], target, *transform, 0.1);
     if (source->points_.size() < 30 || tc[level]->points_.size() < 30) return false;
-    const auto r = o3d::pipelines::registration::RegistrationICP(
+    // The finest level uses generalized ICP (plane-to-plane, noise in both clouds): it removes
+    // most of the shrinking bias that point-to-plane ICP has on noisy depth.
+    const bool gicp = level + 1 == sc.size();
+    const auto r = gicp ? o3d::pipelines::registration::RegistrationGeneralizedICP(
+        *source, *tc[level], voxels[level] * 1.5, *transform,
+        o3d::pipelines::registration::TransformationEstimationForGeneralizedICP(),
+        o3d::pipelines::registration::ICPConvergenceCriteria(1e-7, 1e-7, 30)) : o3d::pipelines::registration::RegistrationICP(
         *source, *tc[level], voxels[level] * 1.5, *transform,
         o3d::pipelines::registration::TransformationEstimationPointToPlane(),
         o3d::pipelines::registration::ICPConvergenceCriteria(1e-7, 1e-7, 30));
