@@ -218,7 +218,9 @@ TEST_F(IntegrateAccuracyE2E, DepthOnlySceneRefinesWithIcp) {
   const Trajectory truth = ReadTrajectory(scene / "ground_truth" / "frames.csv");
   const double refined = EvaluateTrajectory(ReadTrajectory(scene), truth).ate_rmse_m;
   const double odometry = EvaluateTrajectory(ReadTrajectory(scene / "frames.csv"), truth).ate_rmse_m;
-  EXPECT_LT(refined, 0.6 * odometry);
+  EXPECT_LT(refined, 0.01);
+  EXPECT_LT(refined, 0.5 * odometry);
+  std::printf("depth-only ATE refined %.2f cm, odometry %.2f cm\n", 100 * refined, 100 * odometry);
   EXPECT_FALSE(ReadMesh(scene / "scene" / "integrated.ply").triangles.empty());
 }
 
