@@ -1,10 +1,11 @@
 # Layers, each linking only the ones below it (see docs/architecture.md):
-# util -> geometry -> io -> render -> {importers, recon} -> synth -> cli
+# util -> geometry -> io -> render -> {importers, recon, labels} -> synth -> cli
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(io)
 add_subdirectory(render)
 add_subdirectory(importers)
 add_subdirectory(recon)
+add_subdirectory(labels)
 add_subdirectory(synth)
 add_subdirectory(cli)

@@ -1,0 +1,156 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "scenelabel/labels/frame_labeler.h"
+
+namespace scenelabel {
+namespace {
+
+// A closed axis-aligned cuboid [lo, hi] as 12 triangles.
+void AddCuboid(Mesh* mesh, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
+  const int base = static_cast<int>(mesh->vertices.size());
+  for (int i = 0; i < 8; ++i)
+    mesh->vertices.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : faces) {
+    mesh->triangles.emplace_back(base + f[0], base + f[1], base + f[2]);
+    mesh->triangles.emplace_back(base + f[0], base + f[2], base + f[3]);
+  }
+}
+
+BoxAnnotation Box(int class_id, const Eigen::Vector3d& center, const Eigen::Vector3d& dims) {
+  BoxAnnotation b;
+  b.class_id = class_id;
+  b.box.center = center;
+  b.box.dimensions = dims;
+  return b;
+}
+
+// Camera at the origin looking down +z; 64x48, f = 40: pixel centre (u, v) looks along
+// ((u - 31.5) / 40, (v - 23.5) / 40, 1), so no pixel centre lies on an edge of the scene below.
+PinholeCamera Camera() {
+  PinholeCamera c;
+  c.width = 64;
+  c.height = 48;
+  c.fx = c.fy = 40;
+  c.cx = 31.5;
+  c.cy = 23.5;
+  return c;
+}
+
+class FrameLabelerGolden : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // A: front face z = 2, x in [-0.3, 0.1], y in [-0.2, 0.2] -> columns 26..33, rows 20..27.
+    AddCuboid(&scene_, {-0.3f, -0.2f, 2.0f}, {0.1f, 0.2f, 2.4f});
+    // B, behind A: front face z = 3, x in [-0.05, 0.45], y in [-0.25, 0.15] -> columns 31..37,
+    // rows 21..25, of which A hides columns 31..33.
+    AddCuboid(&scene_, {-0.05f, -0.25f, 3.0f}, {0.45f, 0.15f, 3.5f});
+    annotations_.boxes.push_back(Box(3, {-0.1, 0.0, 2.2}, {0.42, 0.42, 0.42}));
+    annotations_.boxes.push_back(Box(5, {0.2, -0.05, 3.25}, {0.52, 0.42, 0.52}));
+    KeypointAnnotation k;
+    k.class_id = 5;
+    k.position = {0.4, 0.0, 3.0};  // on B's front face, in view
+    annotations_.keypoints.push_back(k);
+    k.position = {0.0, 0.0, 3.0};  // on B's front face, behind A
+    annotations_.keypoints.push_back(k);
+    k.position = {0.0, 0.0, -1.0};  // behind the camera
+    annotations_.keypoints.push_back(k);
+  }
+  Mesh scene_;
+  Annotations annotations_;
+};
+
+TEST_F(FrameLabelerGolden, MasksBoxesCornersAndKeypointsAreWhatGeometrySays) {
+  const FrameLabeler labeler(scene_, annotations_);
+  const PinholeCamera cam = Camera();
+  const FrameLabels labels = labeler.Label(cam, Rigid3d());
+  ASSERT_EQ(labels.instance.type(), CV_16UC1);
+  for (int v = 0; v < cam.height; ++v) {
+    for (int u = 0; u < cam.width; ++u) {
+      int expected = 0;
+      if (u >= 26 && u <= 33 && v >= 20 && v <= 27) expected = 1;
+      else if (u >= 31 && u <= 37 && v >= 21 && v <= 25) expected = 2;
+      EXPECT_EQ(labels.instance.at<uint16_t>(v, u), expected) << "pixel " << u << "," << v;
+    }
+  }
+  ASSERT_EQ(labels.boxes.size(), 2u);
+  const BoxLabel& a = labels.boxes[0];
+  EXPECT_EQ(a.instance, 0);
+  EXPECT_EQ(a.class_id, 3);
+  EXPECT_EQ(a.visible_pixels, 64);
+  EXPECT_EQ(a.visible_box.x_min, 26);
+  EXPECT_EQ(a.visible_box.x_max, 34);  // max exclusive
+  EXPECT_EQ(a.visible_box.y_min, 20);
+  EXPECT_EQ(a.visible_box.y_max, 28);
+  EXPECT_DOUBLE_EQ(a.visible_fraction, 1.0);
+  EXPECT_FALSE(a.truncated);
+  const BoxLabel& b = labels.boxes[1];
+  EXPECT_EQ(b.class_id, 5);
+  EXPECT_EQ(b.visible_pixels, 4 * 5);
+  EXPECT_EQ(b.amodal_pixels, 7 * 5);
+  EXPECT_DOUBLE_EQ(b.visible_fraction, 20.0 / 35.0);
+  EXPECT_EQ(b.visible_box.x_min, 34);
+  EXPECT_EQ(b.visible_box.x_max, 38);
+  EXPECT_EQ(b.visible_box.y_min, 21);
+  EXPECT_EQ(b.visible_box.y_max, 26);
+  EXPECT_EQ(b.amodal_box.x_min, 31);
+  EXPECT_EQ(b.amodal_box.x_max, 38);
+  // The 3D box in the camera frame (identity pose) and its projected corners.
+  EXPECT_LT((a.camera_from_box.translation - Eigen::Vector3d(-0.1, 0.0, 2.2)).norm(), 1e-12);
+  EXPECT_NEAR(a.corners[0].x(), 31.5 + 40 * -0.31 / 1.99, 1e-9);  // corner (-, -, -)
+  EXPECT_NEAR(a.corners[0].y(), 23.5 + 40 * -0.21 / 1.99, 1e-9);
+  EXPECT_NEAR(a.corners[7].x(), 31.5 + 40 * 0.11 / 2.41, 1e-9);   // corner (+, +, +)
+  EXPECT_NEAR(a.corner_depths[7], 2.41, 1e-12);
+  // Keypoints.
+  ASSERT_EQ(labels.keypoints.size(), 3u);
+  EXPECT_TRUE(labels.keypoints[0].in_image);
+  EXPECT_TRUE(labels.keypoints[0].visible);
+  EXPECT_NEAR(labels.keypoints[0].pixel.x(), 31.5 + 40 * 0.4 / 3.0, 1e-9);
+  EXPECT_NEAR(labels.keypoints[0].depth, 3.0, 1e-12);
+  EXPECT_TRUE(labels.keypoints[1].in_image);
+  EXPECT_FALSE(labels.keypoints[1].visible);  // hidden by A
+  EXPECT_FALSE(labels.keypoints[2].in_image);
+  EXPECT_FALSE(labels.keypoints[2].visible);
+}
+
+TEST_F(FrameLabelerGolden, TruncationAndAbsentObjects) {
+  const FrameLabeler labeler(scene_, annotations_);
+  // Moved 1.4 m to +x: A's front face spans u = -2.5..5.5 and leaves the image; B stays inside.
+  FrameLabels labels = labeler.Label(Camera(), Rigid3d(Eigen::Quaterniond::Identity(), {1.4, 0, 0}));
+  ASSERT_EQ(labels.boxes.size(), 2u);
+  EXPECT_TRUE(labels.boxes[0].truncated);
+  EXPECT_EQ(labels.boxes[0].visible_box.x_min, 0);
+  EXPECT_FALSE(labels.boxes[1].truncated);
+  // Looking the other way: no object is visible, so no entry and an empty mask.
+  labels = labeler.Label(Camera(), Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY())),
+                                           Eigen::Vector3d::Zero()));
+  EXPECT_TRUE(labels.boxes.empty());
+  EXPECT_EQ(cv::countNonZero(labels.instance), 0);
+}
+
+TEST_F(FrameLabelerGolden, SmallestBoxWinsWhereBoxesOverlap) {
+  // A big box around everything, listed first: A's and B's pixels still go to A and B.
+  annotations_.boxes.insert(annotations_.boxes.begin(), Box(9, {0, 0, 2.7}, {2, 2, 2}));
+  const FrameLabeler labeler(scene_, annotations_);
+  const FrameLabels labels = labeler.Label(Camera(), Rigid3d());
+  EXPECT_EQ(labels.instance.at<uint16_t>(24, 30), 2);  // A, now the second box
+  EXPECT_EQ(labels.instance.at<uint16_t>(23, 36), 3);  // B
+  EXPECT_EQ(labels.boxes.size(), 2u);                   // the big box owns no pixel
+}
+
+TEST_F(FrameLabelerGolden, TriangleStraddlingABoxFaceIsSplitAtTheFace) {
+  // A box that takes only the left half of A (x < -0.1): the front face's triangles cross its
+  // side, and only pixels whose hit point is inside belong to it.
+  annotations_.boxes = {Box(1, {-0.2, 0.0, 2.2}, {0.2, 0.42, 0.42})};
+  const FrameLabeler labeler(scene_, annotations_);
+  const FrameLabels labels = labeler.Label(Camera(), Rigid3d());
+  // x = 2 (u - 31.5) / 40 < -0.1  <=>  u < 29.5: columns 26..29.
+  for (int u = 20; u < 40; ++u) {
+    EXPECT_EQ(labels.instance.at<uint16_t>(24, u), u >= 26 && u <= 29 ? 1 : 0) << u;
+  }
+}
+
+}  // namespace
+}  // namespace scenelabel
