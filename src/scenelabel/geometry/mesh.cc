@@ -2,7 +2,33 @@
 
 #include <Eigen/Geometry>
 
+#include "scenelabel/util/error.h"
+
 namespace scenelabel {
+
+Mesh Mesh::SelectTriangles(const std::vector<char>& keep) const {
+  SL_CHECK(keep.size() == triangles.size());
+  Mesh out;
+  std::vector<int> remap(vertices.size(), -1);
+  const bool with_normals = HasNormals(), with_colors = HasColors();
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    if (!keep[t]) continue;
+    Eigen::Vector3i tri;
+    for (int k = 0; k < 3; ++k) {
+      const int v = triangles[t][k];
+      int& r = remap[v];
+      if (r < 0) {
+        r = static_cast<int>(out.vertices.size());
+        out.vertices.push_back(vertices[v]);
+        if (with_normals) out.normals.push_back(normals[v]);
+        if (with_colors) out.colors.push_back(colors[v]);
+      }
+      tri[k] = r;
+    }
+    out.triangles.push_back(tri);
+  }
+  return out;
+}
 
 void Mesh::Append(const Mesh& other) {
   const int offset = static_cast<int>(vertices.size());

@@ -17,6 +17,8 @@ struct Mesh {
   bool HasColors() const { return !colors.empty() && colors.size() == vertices.size(); }
   // Appends `other`, offsetting its triangle indices.
   void Append(const Mesh& other);
+  // The triangles with keep[t] set, with only the vertices they use (normals, colours kept).
+  Mesh SelectTriangles(const std::vector<char>& keep) const;
   // Recomputes per-vertex normals as area-weighted face normals.
   void ComputeVertexNormals();
 };

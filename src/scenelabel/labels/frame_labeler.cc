@@ -19,22 +19,12 @@ Mesh InBoxPart(const Mesh& scene, const OrientedBox& box) {
   std::vector<char> inside(scene.vertices.size());
   for (size_t v = 0; v < scene.vertices.size(); ++v)
     inside[v] = box.Contains(scene.vertices[v].cast<double>());
-  Mesh part;
-  std::vector<int> remap(scene.vertices.size(), -1);
-  for (const auto& t : scene.triangles) {
-    if (!inside[t.x()] && !inside[t.y()] && !inside[t.z()]) continue;
-    Eigen::Vector3i out;
-    for (int k = 0; k < 3; ++k) {
-      int& r = remap[t[k]];
-      if (r < 0) {
-        r = static_cast<int>(part.vertices.size());
-        part.vertices.push_back(scene.vertices[t[k]]);
-      }
-      out[k] = r;
-    }
-    part.triangles.push_back(out);
+  std::vector<char> keep(scene.triangles.size());
+  for (size_t t = 0; t < scene.triangles.size(); ++t) {
+    const auto& tri = scene.triangles[t];
+    keep[t] = inside[tri.x()] || inside[tri.y()] || inside[tri.z()];
   }
-  return part;
+  return scene.SelectTriangles(keep);
 }
 
 struct Bounds {

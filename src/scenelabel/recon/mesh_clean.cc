@@ -33,40 +33,19 @@ MeshCleanStats RemoveSmallComponents(Mesh* mesh, size_t min_triangles) {
   std::vector<size_t> count(nv, 0);
   for (const auto& t : mesh->triangles) ++count[Find(parent, t.x())];
   for (int v = 0; v < nv; ++v) stats.components += count[v] > 0;
-  std::vector<Eigen::Vector3i> kept;
-  kept.reserve(mesh->triangles.size());
+  std::vector<char> keep(mesh->triangles.size(), 1);
   std::vector<char> removed_root(nv, 0);
-  for (const auto& t : mesh->triangles) {
-    const int root = Find(parent, t.x());
-    if (count[root] >= min_triangles) {
-      kept.push_back(t);
-    } else {
-      ++stats.removed_triangles;
-      if (!removed_root[root]) {
-        removed_root[root] = 1;
-        ++stats.removed_components;
-      }
+  for (size_t t = 0; t < mesh->triangles.size(); ++t) {
+    const int root = Find(parent, mesh->triangles[t].x());
+    if (count[root] >= min_triangles) continue;
+    keep[t] = 0;
+    ++stats.removed_triangles;
+    if (!removed_root[root]) {
+      removed_root[root] = 1;
+      ++stats.removed_components;
     }
   }
-  if (stats.removed_triangles == 0) return stats;
-  // Compact the vertices.
-  std::vector<int> remap(nv, -1);
-  Mesh out;
-  const bool normals = mesh->HasNormals(), colors = mesh->HasColors();
-  for (auto& t : kept) {
-    for (int k = 0; k < 3; ++k) {
-      int& r = remap[t[k]];
-      if (r < 0) {
-        r = static_cast<int>(out.vertices.size());
-        out.vertices.push_back(mesh->vertices[t[k]]);
-        if (normals) out.normals.push_back(mesh->normals[t[k]]);
-        if (colors) out.colors.push_back(mesh->colors[t[k]]);
-      }
-      t[k] = r;
-    }
-  }
-  out.triangles = std::move(kept);
-  *mesh = std::move(out);
+  if (stats.removed_triangles > 0) *mesh = mesh->SelectTriangles(keep);
   return stats;
 }
 

@@ -224,29 +224,24 @@ TEST(TrajectoryMetrics, MatchesByTimestampAndRejectsTooFewMatches) {
   EXPECT_THROW(EvaluateTrajectory(est, gt), InputError);
 }
 
-TEST(Registration, HybridOdometryRecoversAKnownMotion) {
-  // A textured slanted scene: render depth and grey of a box room with Embree.
-  Mesh room;
-  auto quad = [&](Eigen::Vector3f a, Eigen::Vector3f b, Eigen::Vector3f c, Eigen::Vector3f d) {
-    const int base = static_cast<int>(room.vertices.size());
-    room.vertices.insert(room.vertices.end(), {a, b, c, d});
-    room.triangles.emplace_back(base, base + 1, base + 2);
-    room.triangles.emplace_back(base, base + 2, base + 3);
-  };
-  quad({-2, -1, 3}, {2, -1, 3}, {2, 1.5, 3}, {-2, 1.5, 3});          // back wall
-  quad({-2, 1, 0}, {2, 1, 0}, {2, 1, 3}, {-2, 1, 3});                // floor
-  quad({-1, -1, 0}, {-1, -1, 3}, {-1, 1, 3}, {-1, 1, 0});            // left wall
-  quad({0.2, 0.2, 1.5}, {0.6, 0.2, 1.5}, {0.6, 1, 1.5}, {0.2, 1, 1.5});  // a box: front,
-  quad({0.2, 0.2, 1.5}, {0.2, 0.2, 1.9}, {0.6, 0.2, 1.9}, {0.6, 0.2, 1.5});  // top,
-  quad({0.2, 0.2, 1.5}, {0.2, 1, 1.5}, {0.2, 1, 1.9}, {0.2, 0.2, 1.9});      // side
-  quad({-0.6, 0.5, 1.2}, {-0.3, 0.5, 1.2}, {-0.3, 1, 1.0}, {-0.6, 1, 1.0});  // a slanted panel
-  RayCaster caster;
-  caster.AddMesh(room);
-  caster.Commit();
-  const PinholeCamera cam = SmallCamera();
-  auto render = [&](const Rigid3d& pose) {
+// A scene of quads rendered with Embree into registration frames: depth, and grey from a
+// texture function of the world point.
+class QuadScene {
+ public:
+  void Quad(Eigen::Vector3f a, Eigen::Vector3f b, Eigen::Vector3f c, Eigen::Vector3f d) {
+    const int base = static_cast<int>(mesh_.vertices.size());
+    mesh_.vertices.insert(mesh_.vertices.end(), {a, b, c, d});
+    mesh_.triangles.emplace_back(base, base + 1, base + 2);
+    mesh_.triangles.emplace_back(base, base + 2, base + 3);
+  }
+  void Commit() {
+    caster_.AddMesh(mesh_);
+    caster_.Commit();
+  }
+  template <typename Texture>
+  RgbdFrame Render(const PinholeCamera& cam, const Rigid3d& pose, Texture texture) const {
     HitImage hits;
-    caster.Render(cam, pose, &hits);
+    caster_.Render(cam, pose, &hits);
     RgbdFrame f;
     f.camera = cam;
     f.depth = cv::Mat(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
@@ -256,12 +251,34 @@ TEST(Registration, HybridOdometryRecoversAKnownMotion) {
         const size_t k = hits.Index(v, u);
         if (hits.depth[k] <= 0) continue;
         f.depth.at<float>(v, u) = hits.depth[k];
-        const Eigen::Vector3d p = pose * cam.Unproject({double(u), double(v)}, hits.depth[k]);
-        f.gray.at<float>(v, u) = static_cast<float>(
-            0.5 + 0.25 * std::sin(9 * p.x()) * std::cos(7 * p.y()) + 0.2 * std::sin(5 * p.z()));
+        f.gray.at<float>(v, u) =
+            static_cast<float>(texture(pose * cam.Unproject({double(u), double(v)}, hits.depth[k])));
       }
     }
     return f;
+  }
+
+ private:
+  Mesh mesh_;
+  RayCaster caster_;
+};
+
+TEST(Registration, HybridOdometryRecoversAKnownMotion) {
+  // A textured room with a box and a slanted panel.
+  QuadScene room;
+  room.Quad({-2, -1, 3}, {2, -1, 3}, {2, 1.5, 3}, {-2, 1.5, 3});          // back wall
+  room.Quad({-2, 1, 0}, {2, 1, 0}, {2, 1, 3}, {-2, 1, 3});                // floor
+  room.Quad({-1, -1, 0}, {-1, -1, 3}, {-1, 1, 3}, {-1, 1, 0});            // left wall
+  room.Quad({0.2, 0.2, 1.5}, {0.6, 0.2, 1.5}, {0.6, 1, 1.5}, {0.2, 1, 1.5});  // a box: front,
+  room.Quad({0.2, 0.2, 1.5}, {0.2, 0.2, 1.9}, {0.6, 0.2, 1.9}, {0.6, 0.2, 1.5});  // top,
+  room.Quad({0.2, 0.2, 1.5}, {0.2, 1, 1.5}, {0.2, 1, 1.9}, {0.2, 0.2, 1.9});      // side
+  room.Quad({-0.6, 0.5, 1.2}, {-0.3, 0.5, 1.2}, {-0.3, 1, 1.0}, {-0.6, 1, 1.0});  // a slanted panel
+  room.Commit();
+  const PinholeCamera cam = SmallCamera();
+  auto render = [&](const Rigid3d& pose) {
+    return room.Render(cam, pose, [](const Eigen::Vector3d& p) {
+      return 0.5 + 0.25 * std::sin(9 * p.x()) * std::cos(7 * p.y()) + 0.2 * std::sin(5 * p.z());
+    });
   };
   const Rigid3d a = Pose(0, {0, 0, 0});
   const Rigid3d b = Pose(3, {0.04, -0.01, 0.03});
@@ -290,19 +307,11 @@ TEST(Registration, HybridOdometryRecoversAKnownMotion) {
 TEST(Features, PnpOnOrbMatchesRecoversAWideMotion) {
   // A room whose walls carry a blocky random texture (corners for ORB), seen from two poses
   // 25 cm and 12 degrees apart: too far for dense registration from identity.
-  Mesh room;
-  auto quad = [&](Eigen::Vector3f a, Eigen::Vector3f b, Eigen::Vector3f c, Eigen::Vector3f d) {
-    const int base = static_cast<int>(room.vertices.size());
-    room.vertices.insert(room.vertices.end(), {a, b, c, d});
-    room.triangles.emplace_back(base, base + 1, base + 2);
-    room.triangles.emplace_back(base, base + 2, base + 3);
-  };
-  quad({-3, -2, 3}, {3, -2, 3}, {3, 2, 3}, {-3, 2, 3});
-  quad({-3, 1, 0}, {3, 1, 0}, {3, 1, 3}, {-3, 1, 3});
-  quad({-1.5, -2, 0}, {-1.5, -2, 3}, {-1.5, 2, 3}, {-1.5, 2, 0});
-  RayCaster caster;
-  caster.AddMesh(room);
-  caster.Commit();
+  QuadScene room;
+  room.Quad({-3, -2, 3}, {3, -2, 3}, {3, 2, 3}, {-3, 2, 3});
+  room.Quad({-3, 1, 0}, {3, 1, 0}, {3, 1, 3}, {-3, 1, 3});
+  room.Quad({-1.5, -2, 0}, {-1.5, -2, 3}, {-1.5, 2, 3}, {-1.5, 2, 0});
+  room.Commit();
   PinholeCamera cam;
   cam.width = 320;
   cam.height = 240;
@@ -317,23 +326,7 @@ TEST(Features, PnpOnOrbMatchesRecoversAWideMotion) {
     h ^= h >> 15;
     return 0.15f + 0.7f * static_cast<float>(h % 1000) / 1000.0f;
   };
-  auto render = [&](const Rigid3d& pose) {
-    HitImage hits;
-    caster.Render(cam, pose, &hits);
-    RgbdFrame f;
-    f.camera = cam;
-    f.depth = cv::Mat(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
-    f.gray = cv::Mat(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
-    for (int v = 0; v < cam.height; ++v) {
-      for (int u = 0; u < cam.width; ++u) {
-        const size_t k = hits.Index(v, u);
-        if (hits.depth[k] <= 0) continue;
-        f.depth.at<float>(v, u) = hits.depth[k];
-        f.gray.at<float>(v, u) = texture(pose * cam.Unproject({double(u), double(v)}, hits.depth[k]));
-      }
-    }
-    return f;
-  };
+  auto render = [&](const Rigid3d& pose) { return room.Render(cam, pose, texture); };
   const Rigid3d a = Pose(0, {0, 0, 0});
   const Rigid3d b = Pose(12, {0.25, 0.0, 0.05});
   const Features fa = ComputeFeatures(render(a)), fb = ComputeFeatures(render(b));
