@@ -52,7 +52,7 @@ void AddIntegrateCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--skip-mapping", args->skip_mapping, "Use the poses of frames.csv as they are");
   cmd->add_flag("--geometric", o.mapping.geometric_only,
-                "Register with point-to-plane ICP only, even when there is colour");
+                "Register by geometry only (ICP), even when there is colour");
   cmd->add_flag("--no-loop-closure", args->no_loops, "Register consecutive keyframes only");
   cmd->add_option("--keyframe-distance", o.mapping.keyframe_translation_m,
                   "New keyframe after this many metres")
