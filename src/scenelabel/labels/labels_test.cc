@@ -1,8 +1,16 @@
 #include <gtest/gtest.h>
 
-#include <cmath>
+#include <unistd.h>
 
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "scenelabel/io/image_io.h"
 #include "scenelabel/labels/frame_labeler.h"
+#include "scenelabel/labels/label_files.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/fs.h"
+#include "scenelabel/util/text.h"
 
 namespace scenelabel {
 namespace {
@@ -150,6 +158,70 @@ TEST_F(FrameLabelerGolden, TriangleStraddlingABoxFaceIsSplitAtTheFace) {
   for (int u = 20; u < 40; ++u) {
     EXPECT_EQ(labels.instance.at<uint16_t>(24, u), u >= 26 && u <= 29 ? 1 : 0) << u;
   }
+}
+
+TEST_F(FrameLabelerGolden, LabelFilesFollowFormatsAndReadBack) {
+  const FrameLabeler labeler(scene_, annotations_);
+  const FrameLabels labels = labeler.Label(Camera(), Rigid3d());
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("scenelabel-labels-" + std::to_string(::getpid()));
+  for (const char* sub : {"instance", "semantic", "bbox_2d", "bbox_3d", "keypoints"})
+    CreateDirectories(dir / sub);
+  WriteFrameLabelFiles(dir, "000042", labels, annotations_);
+  // Instance PNG: uint16, k + 1; semantic PNG: uint8, class_id + 1.
+  const cv::Mat instance = ReadDepthPng(dir / "instance" / "000042.png");
+  EXPECT_EQ(cv::countNonZero(instance != labels.instance), 0);
+  const cv::Mat semantic = ReadGrayPng(dir / "semantic" / "000042.png");
+  EXPECT_EQ(semantic.at<uint8_t>(24, 30), 3 + 1);  // A, class 3
+  EXPECT_EQ(semantic.at<uint8_t>(23, 36), 5 + 1);  // B, class 5
+  EXPECT_EQ(semantic.at<uint8_t>(0, 0), 0);
+  // bbox_2d: the fixed first six columns, then ours; read back equal.
+  const std::string csv = ReadTextFile(dir / "bbox_2d" / "000042.csv");
+  EXPECT_EQ(csv.rfind("instance,class_id,x_min,y_min,x_max,y_max,", 0), 0u);
+  const std::vector<Bbox2dRow> rows = ReadBbox2dCsv(dir / "bbox_2d" / "000042.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].instance, 1);
+  EXPECT_EQ(rows[1].class_id, 5);
+  EXPECT_EQ(rows[1].visible.x_min, 34);
+  EXPECT_EQ(rows[1].visible.x_max, 38);
+  EXPECT_EQ(rows[1].amodal.x_min, 31);
+  EXPECT_EQ(rows[1].visible_pixels, 20);
+  EXPECT_NEAR(rows[1].visible_fraction, 20.0 / 35.0, 1e-12);
+  // bbox_3d: one row per visible box, 12 + 16 fields.
+  const std::vector<std::string> b3 = SplitLines(ReadTextFile(dir / "bbox_3d" / "000042.csv"));
+  ASSERT_EQ(b3.size(), 3u);
+  EXPECT_EQ(b3[0], Bbox3dHeader());
+  EXPECT_EQ(SplitFields(b3[1], ',').size(), 28u);
+  EXPECT_EQ(SplitFields(b3[1], ',')[4], "2.2");  // z of A's centre in the camera
+  // keypoints: those in the image, with their visibility.
+  const std::vector<std::string> kp = SplitLines(ReadTextFile(dir / "keypoints" / "000042.csv"));
+  ASSERT_EQ(kp.size(), 3u);
+  EXPECT_EQ(kp[0], "index,class_id,u,v,depth,visible");
+  EXPECT_EQ(SplitFields(kp[1], ',').back(), "1");
+  EXPECT_EQ(SplitFields(kp[2], ',').back(), "0");
+  // instances.json: value k + 1, class id and name, annotation index.
+  DatasetMetadata metadata;
+  ClassInfo box_class;
+  box_class.class_id = 3;
+  box_class.name = "box";
+  metadata.classes.push_back(box_class);
+  WriteInstancesJson(dir / "instances.json", annotations_, metadata);
+  const nlohmann::json instances = nlohmann::json::parse(ReadTextFile(dir / "instances.json"));
+  ASSERT_EQ(instances["instances"].size(), 2u);
+  EXPECT_EQ(instances["instances"][0]["value"], 1);
+  EXPECT_EQ(instances["instances"][0]["class_name"], "box");
+  EXPECT_EQ(instances["instances"][1]["class_id"], 5);
+  EXPECT_EQ(instances["instances"][1]["class_name"], "");
+  // A malformed file names itself and the line.
+  WriteFileAtomic(dir / "bad.csv", std::string(kBbox2dHeader) + "\n0,1,2\n");
+  try {
+    ReadBbox2dCsv(dir / "bad.csv");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("line 2"), std::string::npos);
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -1,0 +1,129 @@
+#include "scenelabel/labels/label_files.h"
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+
+#include "scenelabel/io/image_io.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/fs.h"
+#include "scenelabel/util/text.h"
+
+namespace scenelabel {
+namespace fs = std::filesystem;
+
+std::string Bbox3dHeader() {
+  std::string h = "instance,class_id,x,y,z,qx,qy,qz,qw,dx,dy,dz";
+  for (int c = 0; c < 8; ++c) h += ",u" + std::to_string(c) + ",v" + std::to_string(c);
+  return h;
+}
+
+void WriteFrameLabelFiles(const fs::path& dir, const std::string& stem, const FrameLabels& labels,
+                          const Annotations& annotations) {
+  SL_CHECK(labels.instance.type() == CV_16UC1);
+  WritePng(dir / "instance" / (stem + ".png"), labels.instance);
+  cv::Mat semantic(labels.instance.size(), CV_8UC1, cv::Scalar(0));
+  for (int row = 0; row < semantic.rows; ++row) {
+    const uint16_t* in = labels.instance.ptr<uint16_t>(row);
+    uint8_t* out = semantic.ptr<uint8_t>(row);
+    for (int col = 0; col < semantic.cols; ++col) {
+      if (in[col] == 0) continue;
+      const int class_id = annotations.boxes.at(in[col] - 1).class_id;
+      out[col] = static_cast<uint8_t>(std::min(255, class_id + 1));
+    }
+  }
+  WritePng(dir / "semantic" / (stem + ".png"), semantic);
+
+  std::ostringstream b2, b3, kp;
+  b2 << kBbox2dHeader << "\n";
+  b3 << Bbox3dHeader() << "\n";
+  for (const BoxLabel& b : labels.boxes) {
+    b2 << b.instance << ',' << b.class_id << ',' << b.visible_box.x_min << ','
+       << b.visible_box.y_min << ',' << b.visible_box.x_max << ',' << b.visible_box.y_max << ','
+       << b.amodal_box.x_min << ',' << b.amodal_box.y_min << ',' << b.amodal_box.x_max << ','
+       << b.amodal_box.y_max << ',' << b.visible_pixels << ',' << FormatDouble(b.visible_fraction)
+       << ',' << (b.truncated ? 1 : 0) << "\n";
+    const Eigen::Vector3d& t = b.camera_from_box.translation;
+    const Eigen::Quaterniond& q = b.camera_from_box.rotation;
+    b3 << b.instance << ',' << b.class_id;
+    for (double v : {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w(), b.dimensions.x(),
+                     b.dimensions.y(), b.dimensions.z()})
+      b3 << ',' << FormatDouble(v);
+    for (int c = 0; c < 8; ++c) {
+      // A corner behind the camera has no projection: empty fields.
+      if (b.corner_depths[c] > 0) {
+        b3 << ',' << FormatDouble(b.corners[c].x()) << ',' << FormatDouble(b.corners[c].y());
+      } else {
+        b3 << ",,";
+      }
+    }
+    b3 << "\n";
+  }
+  kp << kKeypointsHeader << "\n";
+  for (const KeypointLabel& k : labels.keypoints) {
+    if (!k.in_image) continue;
+    kp << k.index << ',' << k.class_id << ',' << FormatDouble(k.pixel.x()) << ','
+       << FormatDouble(k.pixel.y()) << ',' << FormatDouble(k.depth) << ',' << (k.visible ? 1 : 0)
+       << "\n";
+  }
+  WriteFileAtomic(dir / "bbox_2d" / (stem + ".csv"), b2.str());
+  WriteFileAtomic(dir / "bbox_3d" / (stem + ".csv"), b3.str());
+  WriteFileAtomic(dir / "keypoints" / (stem + ".csv"), kp.str());
+}
+
+void WriteInstancesJson(const fs::path& path, const Annotations& annotations,
+                        const DatasetMetadata& metadata) {
+  nlohmann::json instances = nlohmann::json::array();
+  for (size_t k = 0; k < annotations.boxes.size(); ++k) {
+    const int class_id = annotations.boxes[k].class_id;
+    const ClassInfo* info = metadata.Find(class_id);
+    instances.push_back({{"value", k + 1},
+                         {"class_id", class_id},
+                         {"class_name", info ? info->name : ""},
+                         {"annotation_index", k}});
+  }
+  WriteFileAtomic(path, nlohmann::json({{"instances", instances}}).dump(2) + "\n");
+}
+
+std::vector<Bbox2dRow> ReadBbox2dCsv(const fs::path& path) {
+  const std::vector<std::string> lines = SplitLines(ReadTextFile(path));
+  if (lines.empty() || Trim(lines[0]).rfind("instance,class_id,x_min,y_min,x_max,y_max", 0) != 0) {
+    throw InputError(path.string(), "line 1",
+                     "expected a header starting instance,class_id,x_min,y_min,x_max,y_max");
+  }
+  const std::vector<std::string> header = SplitFields(Trim(lines[0]), ',');
+  const bool ours = header.size() >= 13;
+  std::vector<Bbox2dRow> rows;
+  for (size_t i = 1; i < lines.size(); ++i) {
+    const std::string line(Trim(lines[i]));
+    if (line.empty()) continue;
+    const std::string where = "line " + std::to_string(i + 1);
+    const std::vector<std::string> f = SplitFields(line, ',');
+    if (f.size() != header.size()) {
+      throw InputError(path.string(), where,
+                       "expected " + std::to_string(header.size()) + " fields, got " +
+                           std::to_string(f.size()));
+    }
+    auto integer = [&](size_t k) {
+      const std::optional<long long> v = ParseInt(f[k]);
+      if (!v) throw InputError(path.string(), where, "expected an integer " + header[k] + ", got '" + f[k] + "'");
+      return static_cast<int>(*v);
+    };
+    Bbox2dRow r;
+    r.instance = integer(0);
+    r.class_id = integer(1);
+    r.visible = {integer(2), integer(3), integer(4), integer(5)};
+    if (ours) {
+      r.amodal = {integer(6), integer(7), integer(8), integer(9)};
+      r.visible_pixels = integer(10);
+      const std::optional<double> fraction = ParseDouble(f[11]);
+      if (!fraction) throw InputError(path.string(), where, "expected a number visible_fraction, got '" + f[11] + "'");
+      r.visible_fraction = *fraction;
+      r.truncated = integer(12) != 0;
+    }
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+}  // namespace scenelabel
