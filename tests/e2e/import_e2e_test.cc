@@ -55,14 +55,7 @@ class ImportE2E : public ::testing::Test {
     std::vector<std::string> args = {"import",         capture.string(), "--out",
                                      dataset.string(), "--format",       "stray"};
     args.insert(args.end(), extra.begin(), extra.end());
-    const CliResult r = RunCli(args);
-    EXPECT_EQ(r.exit_code, 2) << r.err;
-    const std::vector<std::string> lines = SplitLines(r.err);
-    ASSERT_FALSE(lines.empty());
-    const std::string& last = lines.back();
-    EXPECT_EQ(last.rfind("scenelabel: error: ", 0), 0u) << r.err;
-    EXPECT_NE(last.find(file.string()), std::string::npos) << last;
-    EXPECT_NE(last.find(fragment), std::string::npos) << last;
+    testing::ExpectInputError(RunCli(args), file.string(), fragment);
     if (fs::exists(dataset)) {
       EXPECT_TRUE(fs::is_empty(dataset)) << "import left files in " << dataset;
     }

@@ -86,13 +86,7 @@ class IntegrateE2E : public ::testing::Test {
                       std::vector<std::string> extra = {}) {
     std::vector<std::string> args = {"integrate", scene.string()};
     args.insert(args.end(), extra.begin(), extra.end());
-    const CliResult r = RunCli(args);
-    EXPECT_EQ(r.exit_code, 2) << r.err;
-    const std::vector<std::string> lines = SplitLines(r.err);
-    ASSERT_FALSE(lines.empty());
-    EXPECT_EQ(lines.back().rfind("scenelabel: error: ", 0), 0u) << r.err;
-    EXPECT_NE(lines.back().find(file.string()), std::string::npos) << lines.back();
-    EXPECT_NE(lines.back().find(fragment), std::string::npos) << lines.back();
+    testing::ExpectInputError(RunCli(args), file.string(), fragment);
     EXPECT_FALSE(fs::exists(scene / "scene")) << "integrate left scene/ behind";
     for (const auto& entry : fs::directory_iterator(scene)) {
       EXPECT_EQ(entry.path().filename().string().find(".scene.partial"), std::string::npos);

@@ -3,6 +3,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -11,6 +13,18 @@
 
 namespace scenelabel::testing {
 namespace fs = std::filesystem;
+
+void ExpectInputError(const CliResult& r, const std::string& file, const std::string& fragment) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  std::string last;
+  std::istringstream lines(r.err);
+  for (std::string line; std::getline(lines, line);)
+    if (!line.empty()) last = line;
+  ASSERT_FALSE(last.empty()) << "no error line";
+  EXPECT_EQ(last.rfind("scenelabel: error: ", 0), 0u) << r.err;
+  EXPECT_NE(last.find(file), std::string::npos) << last;
+  EXPECT_NE(last.find(fragment), std::string::npos) << last;
+}
 
 TempDir::TempDir() {
   std::random_device rd;

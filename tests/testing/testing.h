@@ -38,6 +38,10 @@ struct CliResult {
 // Runs build/bin/scenelabel with the arguments (each shell-quoted).
 CliResult RunCli(const std::vector<std::string>& args);
 
+// Expects a bad-input failure: exit status 2 and a last stderr line "scenelabel: error: ..."
+// that names `file` and contains `fragment`.
+void ExpectInputError(const CliResult& result, const std::string& file, const std::string& fragment);
+
 // Writes text to a file (creating parent folders).
 void WriteText(const std::filesystem::path& path, const std::string& text);
 // Copies a folder recursively.
