@@ -8,7 +8,7 @@ PACKAGES=(
   libopen3d-dev libopencv-dev libembree-dev libtbb-dev libeigen3-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
   nlohmann-json3-dev libcli11-dev libgtest-dev googletest
-  libceres-dev libglfw3-dev libimgui-dev libstb-dev libgl-dev
+  libceres-dev libpng-dev libglfw3-dev libimgui-dev libstb-dev libgl-dev
   xvfb xauth xdotool clang-format clang-tidy time bc
 )
 

@@ -1,11 +1,13 @@
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "scenelabel/cli/commands.h"
 #include "scenelabel/io/camera_intrinsics.h"
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/io/scene_layout.h"
+#include "scenelabel/labels/label_eval.h"
 #include "scenelabel/recon/mesh_metrics.h"
 #include "scenelabel/recon/trajectory_metrics.h"
 #include "scenelabel/util/error.h"
@@ -133,6 +135,52 @@ void AddMesh(CLI::App* eval) {
   });
 }
 
+void AddLabels(CLI::App* eval) {
+  struct Args {
+    std::string scene, gt, labelme;
+    LabelEvalOptions options;
+    bool json = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = eval->add_subcommand(
+      "labels", "Mask and 2D box IoU per class of a scene's labels against ground truth");
+  cmd->add_option("scene", args->scene, "A labelled scene folder")->required();
+  cmd->add_option("--gt", args->gt,
+                  "Folder of ground-truth instance PNGs named like the frames (default: the "
+                  "scene's ground_truth/instance when there is no --labelme)");
+  cmd->add_option("--labelme", args->labelme, "Folder of LabelMe JSON files, one per frame");
+  cmd->add_option("--min-pixels", args->options.min_pixels,
+                  "Skip ground-truth objects smaller than this in a frame")
+      ->capture_default_str();
+  cmd->add_flag("--json", args->json, "Print the figures as JSON");
+  cmd->callback([args]() {
+    LabelEvalOptions options = args->options;
+    if (!args->gt.empty() && !args->labelme.empty())
+      throw InputError("--gt/--labelme", "", "expected one of them, not both");
+    options.labelme = args->labelme;
+    options.gt_instances = args->gt;
+    if (args->gt.empty() && args->labelme.empty())
+      options.gt_instances = SceneLayout(args->scene).GroundTruthDir() / "instance";
+    const LabelEvalResult r = EvaluateLabels(args->scene, options);
+    if (!args->json) {
+      std::fputs(FormatLabelTable(r).c_str(), stdout);
+      return;
+    }
+    nlohmann::json j = {{"frames", r.frames},
+                        {"mask_iou_mean", r.all.mask_iou_mean},
+                        {"box_iou_mean", r.all.box_iou_mean},
+                        {"mean_of_classes_mask_iou", r.mean_of_classes_mask},
+                        {"mean_of_classes_box_iou", r.mean_of_classes_box},
+                        {"classes", nlohmann::json::array()}};
+    for (const ClassScore& c : r.classes) {
+      j["classes"].push_back({{"class_id", c.class_id}, {"name", c.name}, {"samples", c.samples},
+                              {"mask_iou_mean", c.mask_iou_mean}, {"mask_iou_std", c.mask_iou_std},
+                              {"box_iou_mean", c.box_iou_mean}, {"box_iou_std", c.box_iou_std}});
+    }
+    std::printf("%s\n", j.dump(2).c_str());
+  });
+}
+
 }  // namespace
 
 void AddEvalCommand(CLI::App& app) {
@@ -140,6 +188,7 @@ void AddEvalCommand(CLI::App& app) {
   eval->require_subcommand(1);
   AddTrajectory(eval);
   AddMesh(eval);
+  AddLabels(eval);
 }
 
 }  // namespace scenelabel::cli

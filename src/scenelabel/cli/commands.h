@@ -3,6 +3,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 namespace scenelabel::cli {
 
@@ -11,5 +14,13 @@ void AddCheckCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
 void AddIntegrateCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
+void AddLabelCommand(CLI::App& app);
+
+// A scene folder itself (it has frames.csv), or the scene folders of a dataset, sorted; throws
+// InputError naming the path otherwise.
+std::vector<std::filesystem::path> ScenesIn(const std::filesystem::path& path);
+
+// "0-99,150,200-210" -> frame indices; throws InputError naming `option` when malformed.
+std::vector<int> ParseFrameList(const std::string& text, const std::string& option);
 
 }  // namespace scenelabel::cli

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   scenelabel::cli::AddCheckCommand(app);
   scenelabel::cli::AddSynthCommand(app);
   scenelabel::cli::AddIntegrateCommand(app);
+  scenelabel::cli::AddLabelCommand(app);
   scenelabel::cli::AddEvalCommand(app);
   try {
     app.parse(argc, argv);

@@ -1,5 +1,8 @@
 #include "scenelabel/geometry/oriented_box.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace scenelabel {
 
 std::array<Eigen::Vector3d, 8> OrientedBox::Corners() const {
@@ -15,6 +18,35 @@ std::array<Eigen::Vector3d, 8> OrientedBox::Corners() const {
 bool OrientedBox::Contains(const Eigen::Vector3d& point_in_world, double margin) const {
   const Eigen::Vector3d local = rotation.conjugate() * (point_in_world - center);
   return (local.cwiseAbs().array() <= (0.5 * dimensions).array() + margin).all();
+}
+
+bool OrientedBox::MeetsTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                const Eigen::Vector3d& c, double margin) const {
+  const Eigen::Quaterniond box_from_world = rotation.conjugate();
+  const Eigen::Vector3d v[3] = {box_from_world * (a - center), box_from_world * (b - center),
+                                box_from_world * (c - center)};
+  const Eigen::Vector3d half = 0.5 * dimensions + Eigen::Vector3d::Constant(margin);
+  const Eigen::Vector3d e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
+  auto separated = [&](const Eigen::Vector3d& axis) {
+    const double p0 = axis.dot(v[0]), p1 = axis.dot(v[1]), p2 = axis.dot(v[2]);
+    const double r = half.x() * std::abs(axis.x()) + half.y() * std::abs(axis.y()) +
+                     half.z() * std::abs(axis.z());
+    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+  };
+  // Box axes, triangle normal, then the nine edge-axis cross products.
+  for (int i = 0; i < 3; ++i)
+    if (separated(Eigen::Vector3d::Unit(i))) return false;
+  if (separated(e[0].cross(e[1]))) return false;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (separated(Eigen::Vector3d::Unit(i).cross(e[j]))) return false;
+  return true;
+}
+
+Eigen::AlignedBox3d OrientedBox::WorldBounds(double margin) const {
+  const Eigen::Vector3d extent = rotation.toRotationMatrix().cwiseAbs() * (0.5 * dimensions) +
+                                 Eigen::Vector3d::Constant(margin);
+  return Eigen::AlignedBox3d(center - extent, center + extent);
 }
 
 }  // namespace scenelabel

@@ -21,6 +21,11 @@ struct OrientedBox {
   std::array<Eigen::Vector3d, 8> Corners() const;
 
   bool Contains(const Eigen::Vector3d& point_in_world, double margin = 0.0) const;
+  // Whether the triangle (world frame) meets the box grown by `margin` (separating axis test).
+  bool MeetsTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                     double margin = 0.0) const;
+  // Bounds along the world axes.
+  Eigen::AlignedBox3d WorldBounds(double margin = 0.0) const;
   double Volume() const { return dimensions.prod(); }
 };
 

@@ -1,6 +1,9 @@
 #include "scenelabel/io/image_io.h"
 
+#include <png.h>
+
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -136,6 +139,39 @@ void WritePng(const fs::path& path, const cv::Mat& image) {
   std::vector<unsigned char> bytes;
   SL_CHECK(cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1}));
   WriteBytes(path, bytes);
+}
+
+void WriteLabelPng(const fs::path& path, const cv::Mat& image) {
+  // libpng directly: OpenCV's encoder lets libpng try every row filter, which costs more than
+  // the compression itself on label images; the "sub" filter (flat runs become zeros) plus zlib's
+  // RLE strategy suits them.
+  SL_CHECK(image.type() == CV_8UC1 || image.type() == CV_16UC1);
+  // (Everything with a destructor exists before setjmp: libpng's errors longjmp back to it.)
+  std::vector<png_bytep> rows(static_cast<size_t>(image.rows));
+  for (int r = 0; r < image.rows; ++r) rows[r] = const_cast<png_bytep>(image.ptr<uint8_t>(r));
+  FILE* file = std::fopen(path.c_str(), "wb");
+  if (!file) throw InputError(path.string(), "", "cannot be written");
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!png || !info || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    std::fclose(file);
+    throw InputError(path.string(), "", "cannot be written as PNG");
+  }
+  png_init_io(png, file);
+  const int depth = image.type() == CV_16UC1 ? 16 : 8;
+  png_set_IHDR(png, info, static_cast<png_uint_32>(image.cols), static_cast<png_uint_32>(image.rows),
+               depth, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
+  png_set_compression_level(png, 1);
+  png_set_compression_strategy(png, 3);  // Z_RLE
+  png_write_info(png, info);
+  if (depth == 16) png_set_swap(png);  // PNG stores big-endian samples
+  png_write_image(png, rows.data());
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  if (std::fclose(file) != 0) throw InputError(path.string(), "", "cannot be written");
 }
 
 void WriteJpeg(const fs::path& path, const cv::Mat& bgr, int quality) {

@@ -29,6 +29,8 @@ cv::Size ReadImageSize(const std::filesystem::path& path);
 // Encodes to memory, then writes (PNG: fast compression level; JPEG: given quality).
 std::vector<unsigned char> EncodeJpeg(const cv::Mat& bgr, int quality);
 void WritePng(const std::filesystem::path& path, const cv::Mat& image);
+// For label images (large flat regions): zlib's run-length strategy, several times faster.
+void WriteLabelPng(const std::filesystem::path& path, const cv::Mat& image);
 void WriteJpeg(const std::filesystem::path& path, const cv::Mat& bgr, int quality);
 void WriteBytes(const std::filesystem::path& path, const std::vector<unsigned char>& bytes);
 

@@ -1,31 +1,18 @@
 #include "scenelabel/labels/frame_labeler.h"
 
-#include <tbb/combinable.h>
-#include <tbb/parallel_for.h>
+#include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
-#include "scenelabel/render/ray_caster.h"
+#include "scenelabel/render/rasterizer.h"
 #include "scenelabel/util/error.h"
 
 namespace scenelabel {
 
 namespace {
-
-// The part of `scene` with at least one vertex inside `box`.
-Mesh InBoxPart(const Mesh& scene, const OrientedBox& box) {
-  std::vector<char> inside(scene.vertices.size());
-  for (size_t v = 0; v < scene.vertices.size(); ++v)
-    inside[v] = box.Contains(scene.vertices[v].cast<double>());
-  std::vector<char> keep(scene.triangles.size());
-  for (size_t t = 0; t < scene.triangles.size(); ++t) {
-    const auto& tri = scene.triangles[t];
-    keep[t] = inside[tri.x()] || inside[tri.y()] || inside[tri.z()];
-  }
-  return scene.SelectTriangles(keep);
-}
 
 struct Bounds {
   int x_min = std::numeric_limits<int>::max(), y_min = std::numeric_limits<int>::max();
@@ -38,108 +25,180 @@ struct Bounds {
     y_max = std::max(y_max, y);
     ++count;
   }
-  void Merge(const Bounds& o) {
-    x_min = std::min(x_min, o.x_min);
-    y_min = std::min(y_min, o.y_min);
-    x_max = std::max(x_max, o.x_max);
-    y_max = std::max(y_max, o.y_max);
-    count += o.count;
-  }
   PixelBox Box() const {
     if (count == 0) return {};
     return {x_min, y_min, x_max + 1, y_max + 1};
   }
 };
 
+// Point-in-box test in the box frame, precomputed.
+struct BoxTest {
+  Eigen::Matrix3d box_from_world;
+  Eigen::Vector3d center, half;
+  explicit BoxTest(const OrientedBox& b)
+      : box_from_world(b.rotation.toRotationMatrix().transpose()),
+        center(b.center),
+        half(b.dimensions / 2) {}
+  bool Contains(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d q = box_from_world * (p - center);
+    return std::abs(q.x()) <= half.x() && std::abs(q.y()) <= half.y() && std::abs(q.z()) <= half.z();
+  }
+};
+
 }  // namespace
 
+LabelMesh PlainLabelMesh(const Mesh& scene, const Annotations& annotations) {
+  const int num_boxes = static_cast<int>(annotations.boxes.size());
+  std::vector<int> by_volume(num_boxes);
+  std::iota(by_volume.begin(), by_volume.end(), 0);
+  std::stable_sort(by_volume.begin(), by_volume.end(), [&](int a, int b) {
+    return annotations.boxes[a].box.Volume() < annotations.boxes[b].box.Volume();
+  });
+  std::vector<Eigen::AlignedBox3d> bounds;
+  for (const BoxAnnotation& b : annotations.boxes) bounds.push_back(b.box.WorldBounds());
+  LabelMesh out;
+  out.mesh = scene;
+  out.owner.assign(scene.triangles.size(), -1);
+  for (size_t t = 0; t < scene.triangles.size(); ++t) {
+    const Eigen::Vector3i& tri = scene.triangles[t];
+    const Eigen::Vector3d a = scene.vertices[tri.x()].cast<double>();
+    const Eigen::Vector3d b = scene.vertices[tri.y()].cast<double>();
+    const Eigen::Vector3d c = scene.vertices[tri.z()].cast<double>();
+    Eigen::AlignedBox3d tri_bounds(a);
+    tri_bounds.extend(b);
+    tri_bounds.extend(c);
+    for (int k : by_volume) {
+      if (!bounds[k].intersects(tri_bounds)) continue;
+      if (annotations.boxes[k].box.MeetsTriangle(a, b, c)) {
+        out.owner[t] = k;
+        break;
+      }
+    }
+  }
+  return out;
+}
+
 struct FrameLabeler::Impl {
-  RayCaster scene;
+  LabelMesh label_mesh;
+  std::unique_ptr<Rasterizer> scene;
   std::vector<BoxAnnotation> boxes;
-  std::vector<int> by_volume;  // box indices, smallest first
-  std::vector<std::unique_ptr<RayCaster>> parts;
-  std::vector<Mesh> part_meshes;
+  std::vector<BoxTest> tests;
+  std::vector<std::unique_ptr<Rasterizer>> parts;        // the triangles each box owns
+  std::vector<std::vector<Eigen::Vector3d>> in_box_vertices;  // their vertices inside the box
   std::vector<KeypointAnnotation> keypoints;
+  std::vector<RectangleAnnotation> rectangles;
+  // Per-thread scratch images, reused from frame to frame (no page faults on fresh buffers).
+  mutable tbb::enumerable_thread_specific<RasterImage> scene_image, part_image;
 };
 
 FrameLabeler::FrameLabeler(const Mesh& scene, const Annotations& annotations)
+    : FrameLabeler(PlainLabelMesh(scene, annotations), annotations) {}
+
+FrameLabeler::FrameLabeler(LabelMesh mesh, const Annotations& annotations)
     : impl_(std::make_unique<Impl>()) {
-  SL_CHECK(!scene.triangles.empty());
-  impl_->scene.AddMesh(scene);
-  impl_->scene.Commit();
-  impl_->boxes = annotations.boxes;
-  impl_->keypoints = annotations.keypoints;
-  impl_->by_volume.resize(impl_->boxes.size());
-  std::iota(impl_->by_volume.begin(), impl_->by_volume.end(), 0);
-  std::stable_sort(impl_->by_volume.begin(), impl_->by_volume.end(), [&](int a, int b) {
-    return impl_->boxes[a].box.Volume() < impl_->boxes[b].box.Volume();
-  });
-  for (const BoxAnnotation& b : impl_->boxes) {
-    impl_->part_meshes.push_back(InBoxPart(scene, b.box));
-    auto caster = std::make_unique<RayCaster>();
-    if (!impl_->part_meshes.back().triangles.empty()) {
-      caster->AddMesh(impl_->part_meshes.back());
-      caster->Commit();
-    }
-    impl_->parts.push_back(std::move(caster));
+  SL_CHECK(!mesh.mesh.triangles.empty());
+  SL_CHECK(mesh.owner.size() == mesh.mesh.triangles.size());
+  Impl& m = *impl_;
+  m.label_mesh = std::move(mesh);
+  const Mesh& scene = m.label_mesh.mesh;
+  m.scene = std::make_unique<Rasterizer>(scene);
+  m.boxes = annotations.boxes;
+  m.keypoints = annotations.keypoints;
+  m.rectangles = annotations.rectangles;
+  const int num_boxes = static_cast<int>(m.boxes.size());
+  for (const BoxAnnotation& b : m.boxes) m.tests.emplace_back(b.box);
+  std::vector<std::vector<char>> keep(num_boxes, std::vector<char>(scene.triangles.size(), 0));
+  for (size_t t = 0; t < scene.triangles.size(); ++t) {
+    const int k = m.label_mesh.owner[t];
+    SL_CHECK(k >= -1 && k < num_boxes);
+    if (k >= 0) keep[k][t] = 1;
+  }
+  for (int k = 0; k < num_boxes; ++k) {
+    const Mesh part = scene.SelectTriangles(keep[k]);
+    m.parts.push_back(part.triangles.empty() ? nullptr : std::make_unique<Rasterizer>(part));
+    std::vector<Eigen::Vector3d> inside;
+    for (const Eigen::Vector3f& v : part.vertices)
+      if (m.tests[k].Contains(v.cast<double>())) inside.push_back(v.cast<double>());
+    m.in_box_vertices.push_back(std::move(inside));
   }
 }
 
 FrameLabeler::~FrameLabeler() = default;
 
-FrameLabels FrameLabeler::Label(const PinholeCamera& camera,
-                                const Rigid3d& world_from_camera) const {
+const LabelMesh& FrameLabeler::label_mesh() const { return impl_->label_mesh; }
+
+FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& world_from_camera,
+                                const DepthCheck* depth_check) const {
   const Impl& m = *impl_;
   const int w = camera.width, h = camera.height;
   const int num_boxes = static_cast<int>(m.boxes.size());
   FrameLabels out;
   out.instance = cv::Mat::zeros(h, w, CV_16UC1);
+  if (output_depth) out.depth = cv::Mat::zeros(h, w, CV_32FC1);
   const Rigid3d camera_from_world = world_from_camera.Inverse();
   const Eigen::Matrix3d R = world_from_camera.rotation.toRotationMatrix();
   const Eigen::Vector3d origin = world_from_camera.translation;
-  auto ray = [&](double u, double v) {  // world direction with z = 1 in the camera
-    return Eigen::Vector3d(R * Eigen::Vector3d((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0));
+  // The surface point at pixel (col, row) with camera depth z, in world coordinates.
+  auto point = [&](const PinholeCamera& cam, int col, int row, double z) {
+    return Eigen::Vector3d(
+        origin + R * Eigen::Vector3d((col - cam.cx) / cam.fx * z, (row - cam.cy) / cam.fy * z, z));
   };
 
-  // 1. The nearest scene surface per pixel, and the box that owns it.
-  HitImage hits;
-  m.scene.Render(camera, world_from_camera, &hits);
-  tbb::combinable<std::vector<Bounds>> visible([&] { return std::vector<Bounds>(num_boxes); });
-  tbb::parallel_for(0, h, [&](int row) {
+  // 1. The nearest surface per pixel, and the box that owns it.
+  RasterImage& image = m.scene_image.local();
+  image.Reset(w, h);
+  m.scene->Render(camera, world_from_camera, &image);
+  std::vector<Bounds> visible(num_boxes);
+  const int32_t* owner = m.label_mesh.owner.data();
+  // Colour pixel -> nearest depth pixel, per column and per row.
+  std::vector<int> depth_col, depth_row;
+  if (depth_check) {
+    const PinholeCamera& d = depth_check->camera;
+    SL_CHECK(depth_check->depth_m.type() == CV_32FC1 && depth_check->depth_m.cols == d.width &&
+             depth_check->depth_m.rows == d.height);
+    for (int col = 0; col < w; ++col)
+      depth_col.push_back(static_cast<int>(std::lround((col - camera.cx) / camera.fx * d.fx + d.cx)));
+    for (int row = 0; row < h; ++row)
+      depth_row.push_back(static_cast<int>(std::lround((row - camera.cy) / camera.fy * d.fy + d.cy)));
+  }
+  auto measured_in_front = [&](int col, int row, float z) {
+    const int dc = depth_col[col], dr = depth_row[row];
+    if (dc < 0 || dr < 0 || dc >= depth_check->camera.width || dr >= depth_check->camera.height)
+      return false;
+    const float measured = depth_check->depth_m.at<float>(dr, dc);
+    return measured > 0 && measured < z - depth_check->tolerance_m;
+  };
+  for (int row = 0; row < h; ++row) {
     uint16_t* dst = out.instance.ptr<uint16_t>(row);
-    auto& bounds = visible.local();
+    float* depth = output_depth ? out.depth.ptr<float>(row) : nullptr;
+    const size_t base = image.Index(row, 0);
     for (int col = 0; col < w; ++col) {
-      const float t = hits.depth[hits.Index(row, col)];
-      if (!(t > 0)) continue;
-      const Eigen::Vector3d p = origin + ray(col, row) * t;
-      for (int k : m.by_volume) {
-        if (m.boxes[k].box.Contains(p)) {
-          dst[col] = static_cast<uint16_t>(k + 1);
-          bounds[k].Add(col, row);
-          break;
-        }
-      }
+      const int32_t tri = image.triangle[base + col];
+      if (tri < 0) continue;
+      const float z = 1.0f / image.inv_depth[base + col];
+      if (depth) depth[col] = z;
+      const int k = owner[tri];
+      if (k < 0 || !m.tests[k].Contains(point(camera, col, row, z))) continue;
+      if (depth_check && measured_in_front(col, row, z)) continue;
+      dst[col] = static_cast<uint16_t>(k + 1);
+      visible[k].Add(col, row);
     }
-  });
-  std::vector<Bounds> vis(num_boxes);
-  visible.combine_each([&](const std::vector<Bounds>& b) {
-    for (int k = 0; k < num_boxes; ++k) vis[k].Merge(b[k]);
-  });
+  }
 
   // 2. Per visible box: its own geometry alone (amodal), truncation, the 3D box.
   for (int k = 0; k < num_boxes; ++k) {
-    if (vis[k].count == 0) continue;
+    if (visible[k].count == 0) continue;
     const BoxAnnotation& a = m.boxes[k];
     BoxLabel label;
     label.instance = k;
     label.class_id = a.class_id;
-    label.visible_pixels = vis[k].count;
-    label.visible_box = vis[k].Box();
+    label.visible_pixels = visible[k].count;
+    label.visible_box = visible[k].Box();
     label.camera_from_box = camera_from_world * a.box.WorldFromBox();
     label.dimensions = a.box.dimensions;
     const auto corners = a.box.Corners();
     // Pixel window of the box's projection (the whole image when a corner is behind the camera).
-    double u0 = 0, v0 = 0, u1 = w - 1, v1 = h - 1;
+    PixelWindow window{0, 0, w, h};
     bool all_in_front = true;
     double cu0 = 1e18, cv0 = 1e18, cu1 = -1e18, cv1 = -1e18;
     for (int c = 0; c < 8; ++c) {
@@ -157,15 +216,13 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera,
       cv1 = std::max(cv1, label.corners[c].y());
     }
     if (all_in_front) {
-      u0 = std::max(0.0, std::floor(cu0));
-      v0 = std::max(0.0, std::floor(cv0));
-      u1 = std::min(w - 1.0, std::ceil(cu1));
-      v1 = std::min(h - 1.0, std::ceil(cv1));
+      window.col0 = static_cast<int>(std::clamp(std::floor(cu0), 0.0, double(w)));
+      window.row0 = static_cast<int>(std::clamp(std::floor(cv0), 0.0, double(h)));
+      window.col1 = static_cast<int>(std::clamp(std::ceil(cu1) + 1, 0.0, double(w)));
+      window.row1 = static_cast<int>(std::clamp(std::ceil(cv1) + 1, 0.0, double(h)));
     }
-    // Truncation: in-box vertices that project outside the image or lie behind the camera.
-    for (const auto& vtx : m.part_meshes[k].vertices) {
-      if (!a.box.Contains(vtx.cast<double>())) continue;
-      const Eigen::Vector3d q = camera_from_world * vtx.cast<double>();
+    for (const Eigen::Vector3d& v : m.in_box_vertices[k]) {
+      const Eigen::Vector3d q = camera_from_world * v;
       if (q.z() <= 1e-6) {
         label.truncated = true;
         break;
@@ -176,30 +233,33 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera,
         break;
       }
     }
-    const RayCaster& part = *m.parts[k];
-    const int r0 = static_cast<int>(v0), r1 = static_cast<int>(v1);
-    const int c0 = static_cast<int>(u0), c1 = static_cast<int>(u1);
-    tbb::combinable<Bounds> amodal;
-    if (!m.part_meshes[k].triangles.empty() && r1 >= r0 && c1 >= c0) {
-      tbb::parallel_for(r0, r1 + 1, [&](int row) {
-        Bounds& b = amodal.local();
-        for (int col = c0; col <= c1; ++col) {
-          const Eigen::Vector3d d = ray(col, row);
-          const RayHit hit = part.Intersect(origin.cast<float>(), d.cast<float>());
-          if (!hit.Valid()) continue;
-          if (a.box.Contains(origin + d * hit.t)) b.Add(col, row);
+    // Render the box's own triangles alone into an image of the window only.
+    Bounds amodal;
+    if (m.parts[k] && window.col1 > window.col0 && window.row1 > window.row0) {
+      PinholeCamera sub = camera;
+      sub.width = window.col1 - window.col0;
+      sub.height = window.row1 - window.row0;
+      sub.cx -= window.col0;
+      sub.cy -= window.row0;
+      RasterImage& part = m.part_image.local();
+      part.Reset(sub.width, sub.height);
+      m.parts[k]->Render(sub, world_from_camera, &part);
+      for (int row = 0; row < sub.height; ++row) {
+        for (int col = 0; col < sub.width; ++col) {
+          const size_t i = part.Index(row, col);
+          if (part.triangle[i] < 0) continue;
+          if (m.tests[k].Contains(point(sub, col, row, 1.0 / part.inv_depth[i])))
+            amodal.Add(col + window.col0, row + window.row0);
         }
-      });
+      }
     }
-    Bounds am;
-    amodal.combine_each([&](const Bounds& b) { am.Merge(b); });
-    label.amodal_pixels = std::max(am.count, label.visible_pixels);
-    label.amodal_box = am.count > 0 ? am.Box() : label.visible_box;
+    label.amodal_pixels = std::max(amodal.count, label.visible_pixels);
+    label.amodal_box = amodal.count > 0 ? amodal.Box() : label.visible_box;
     label.visible_fraction = double(label.visible_pixels) / double(label.amodal_pixels);
     out.boxes.push_back(label);
   }
 
-  // 3. Keypoints, hidden when the scene is in front of them.
+  // 3. Keypoints, hidden when the rendered surface at their pixel is in front of them.
   for (int i = 0; i < static_cast<int>(m.keypoints.size()); ++i) {
     const KeypointAnnotation& kp = m.keypoints[i];
     KeypointLabel label;
@@ -212,14 +272,34 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera,
       label.in_image = label.pixel.x() >= -0.5 && label.pixel.y() >= -0.5 &&
                        label.pixel.x() < w - 0.5 && label.pixel.y() < h - 0.5;
       if (label.in_image) {
-        const Eigen::Vector3d d = kp.position - origin;
-        const double dist = d.norm();
-        const float t_far = static_cast<float>(std::max(0.0, 1.0 - keypoint_tolerance_m / dist));
-        const RayHit hit = m.scene.Intersect(origin.cast<float>(), d.cast<float>(), 0.0f, t_far);
-        label.visible = !hit.Valid();
+        const int col = std::clamp(static_cast<int>(std::lround(label.pixel.x())), 0, w - 1);
+        const int row = std::clamp(static_cast<int>(std::lround(label.pixel.y())), 0, h - 1);
+        const float z = image.Depth(image.Index(row, col));
+        label.visible = z <= 0 || z >= q.z() - keypoint_tolerance_m;
       }
     }
     out.keypoints.push_back(label);
+  }
+
+  // 4. Rectangles: their four corners.
+  for (int i = 0; i < static_cast<int>(m.rectangles.size()); ++i) {
+    const RectangleAnnotation& r = m.rectangles[i];
+    RectangleLabel label;
+    label.index = i;
+    label.class_id = r.class_id;
+    label.in_front = true;
+    const double sx[4] = {-1, 1, 1, -1}, sy[4] = {-1, -1, 1, 1};
+    for (int c = 0; c < 4; ++c) {
+      const Eigen::Vector3d world =
+          r.center + r.rotation * Eigen::Vector3d(sx[c] * r.size.x() / 2, sy[c] * r.size.y() / 2, 0);
+      const Eigen::Vector3d q = camera_from_world * world;
+      if (q.z() <= 1e-6) {
+        label.in_front = false;
+        break;
+      }
+      label.corners[c] = camera.Project(q);
+    }
+    if (label.in_front) out.rectangles.push_back(label);
   }
   return out;
 }

@@ -1,11 +1,14 @@
-// Per-frame labels from 3D annotations (the core of `scenelabel label`, issue 4; CLI to come):
-// occlusion-aware instance masks from ray casting the whole scene mesh, visible and amodal 2D
-// boxes, visible fraction and truncation, 3D boxes in the camera frame with projected corners,
-// and keypoints with a visibility flag.
+// Per-frame labels from 3D annotations (the core of `scenelabel label`): occlusion-aware instance
+// masks from a z-buffer rendering of the whole scene mesh, visible and amodal 2D boxes, visible
+// fraction and truncation, 3D boxes in the camera frame with projected corners, keypoints with a
+// visibility flag from the depth buffer, and rectangles as projected corners.
 //
-// Ownership rule: a pixel belongs to box k when the nearest scene surface along its ray lies
-// inside box k (the hit point is tested, not its triangle, so a triangle straddling a box face
-// is split exactly at the face). Where boxes overlap, the smallest box containing the point wins.
+// Ownership rule: every triangle of the label mesh has an owner, a box or none (LabelMesh). A
+// pixel belongs to box k when the nearest surface there is a triangle owned by k AND the surface
+// point at the pixel centre lies inside box k: a triangle straddling a box face is split exactly
+// at the face. The plain owner of a triangle is the smallest box it meets (so where boxes overlap,
+// the smallest wins); object_geometry.h refines that (support planes removed, objects re-fused
+// finer).
 #pragma once
 
 #include <Eigen/Core>
@@ -52,26 +55,58 @@ struct KeypointLabel {
   bool visible = false;  // in the image, in front of the camera and not hidden by the scene
 };
 
+struct RectangleLabel {
+  int index = 0;
+  int class_id = 0;
+  std::array<Eigen::Vector2d, 4> corners;  // (-w,-h), (+w,-h), (+w,+h), (-w,+h) half sizes
+  bool in_front = false;                   // all four corners in front of the camera
+};
+
 struct FrameLabels {
   cv::Mat instance;              // CV_16UC1: k + 1 for box k, 0 = none
+  cv::Mat depth;                 // CV_32FC1 z of the rendered surface (0 = none), if asked for
   std::vector<BoxLabel> boxes;   // boxes with at least one visible pixel, by instance
   std::vector<KeypointLabel> keypoints;
+  std::vector<RectangleLabel> rectangles;  // those with all corners in front of the camera
 };
+
+// The scene mesh with an owner per triangle: a box index, or -1 for background.
+struct LabelMesh {
+  Mesh mesh;
+  std::vector<int32_t> owner;
+};
+
+// Plain ownership: a triangle belongs to the smallest box it meets (exact triangle-box test).
+LabelMesh PlainLabelMesh(const Mesh& scene, const Annotations& annotations);
 
 class FrameLabeler {
  public:
-  // `scene`: the scene mesh (scene/integrated.ply) in world coordinates.
+  // `scene`: the scene mesh (scene/integrated.ply) in world coordinates; plain ownership.
   FrameLabeler(const Mesh& scene, const Annotations& annotations);
+  FrameLabeler(LabelMesh mesh, const Annotations& annotations);
   ~FrameLabeler();
   FrameLabeler(const FrameLabeler&) = delete;
   FrameLabeler& operator=(const FrameLabeler&) = delete;
 
-  // Thread-safe; uses all cores.
-  FrameLabels Label(const PinholeCamera& camera, const Rigid3d& world_from_camera) const;
+  // The frame's own depth, to clear labelled pixels where it is nearer than the rendered
+  // surface by more than tolerance_m (an occluder the mesh lacks, or a bad pose).
+  struct DepthCheck {
+    cv::Mat depth_m;  // CV_32FC1 metres, 0 = invalid
+    PinholeCamera camera;
+    double tolerance_m = 0.05;
+  };
 
-  // Tolerance of the keypoint visibility test: a keypoint is hidden when the scene surface along
-  // its ray is nearer than its depth by more than this (metres).
+  // Thread-safe, single-threaded: label frames in parallel.
+  FrameLabels Label(const PinholeCamera& camera, const Rigid3d& world_from_camera,
+                    const DepthCheck* depth_check = nullptr) const;
+
+  const LabelMesh& label_mesh() const;
+
+  // Tolerance of the keypoint visibility test: a keypoint is hidden when the rendered surface at
+  // its pixel is nearer than its depth by more than this (metres).
   double keypoint_tolerance_m = 0.02;
+  // Fill FrameLabels::depth (costs a full-size float image per frame).
+  bool output_depth = false;
 
  private:
   struct Impl;

@@ -21,7 +21,7 @@ std::string Bbox3dHeader() {
 void WriteFrameLabelFiles(const fs::path& dir, const std::string& stem, const FrameLabels& labels,
                           const Annotations& annotations) {
   SL_CHECK(labels.instance.type() == CV_16UC1);
-  WritePng(dir / "instance" / (stem + ".png"), labels.instance);
+  WriteLabelPng(dir / "instance" / (stem + ".png"), labels.instance);
   cv::Mat semantic(labels.instance.size(), CV_8UC1, cv::Scalar(0));
   for (int row = 0; row < semantic.rows; ++row) {
     const uint16_t* in = labels.instance.ptr<uint16_t>(row);
@@ -32,7 +32,7 @@ void WriteFrameLabelFiles(const fs::path& dir, const std::string& stem, const Fr
       out[col] = static_cast<uint8_t>(std::min(255, class_id + 1));
     }
   }
-  WritePng(dir / "semantic" / (stem + ".png"), semantic);
+  WriteLabelPng(dir / "semantic" / (stem + ".png"), semantic);
 
   std::ostringstream b2, b3, kp;
   b2 << kBbox2dHeader << "\n";
@@ -66,9 +66,20 @@ void WriteFrameLabelFiles(const fs::path& dir, const std::string& stem, const Fr
        << FormatDouble(k.pixel.y()) << ',' << FormatDouble(k.depth) << ',' << (k.visible ? 1 : 0)
        << "\n";
   }
-  WriteFileAtomic(dir / "bbox_2d" / (stem + ".csv"), b2.str());
-  WriteFileAtomic(dir / "bbox_3d" / (stem + ".csv"), b3.str());
-  WriteFileAtomic(dir / "keypoints" / (stem + ".csv"), kp.str());
+  if (!annotations.rectangles.empty()) {
+    std::ostringstream rc;
+    rc << kRectanglesHeader << "\n";
+    for (const RectangleLabel& r : labels.rectangles) {
+      rc << r.index << ',' << r.class_id;
+      for (const Eigen::Vector2d& c : r.corners)
+        rc << ',' << FormatDouble(c.x()) << ',' << FormatDouble(c.y());
+      rc << "\n";
+    }
+    WriteTextFile(dir / "rectangles" / (stem + ".csv"), rc.str());
+  }
+  WriteTextFile(dir / "bbox_2d" / (stem + ".csv"), b2.str());
+  WriteTextFile(dir / "bbox_3d" / (stem + ".csv"), b3.str());
+  WriteTextFile(dir / "keypoints" / (stem + ".csv"), kp.str());
 }
 
 void WriteInstancesJson(const fs::path& path, const Annotations& annotations,

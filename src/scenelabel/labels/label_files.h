@@ -17,9 +17,11 @@ inline constexpr const char* kBbox2dHeader =
     "instance,class_id,x_min,y_min,x_max,y_max,amodal_x_min,amodal_y_min,amodal_x_max,"
     "amodal_y_max,visible_pixels,visible_fraction,truncated";
 inline constexpr const char* kKeypointsHeader = "index,class_id,u,v,depth,visible";
+inline constexpr const char* kRectanglesHeader = "index,class_id,u0,v0,u1,v1,u2,v2,u3,v3";
 std::string Bbox3dHeader();  // instance,class_id,x,y,z,qx,qy,qz,qw,dx,dy,dz,u0,v0,...,u7,v7
 
-// Writes the five files of one frame under `labels_dir` (its sub-folders must exist).
+// Writes the five files of one frame under `labels_dir` (its sub-folders must exist), and
+// rectangles/<stem>.csv when the annotations have rectangles.
 void WriteFrameLabelFiles(const std::filesystem::path& labels_dir, const std::string& stem,
                           const FrameLabels& labels, const Annotations& annotations);
 

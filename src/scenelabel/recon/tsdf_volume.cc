@@ -83,6 +83,9 @@ void TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCamera& depth_ca
   const Eigen::Matrix3d R = world_from_camera.rotation.toRotationMatrix();
   const Eigen::Vector3d t = world_from_camera.translation;
   const int stride = options_.allocation_stride;
+  const bool bounded = !options_.bounds.isEmpty();
+  const Eigen::AlignedBox3d bounds(options_.bounds.min() - Eigen::Vector3d::Constant(block_m),
+                                   options_.bounds.max() + Eigen::Vector3d::Constant(block_m));
   tbb::combinable<std::vector<uint64_t>> local_keys;
   std::vector<Eigen::Vector3i> coords_of_key;  // filled below for new blocks
   tbb::parallel_for(tbb::blocked_range<int>(0, depth_m.rows, 8), [&](const auto& range) {
@@ -102,6 +105,7 @@ void TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCamera& depth_ca
           const double zz = z - dz + 2 * dz * s / steps;
           if (zz <= 0) continue;
           const Eigen::Vector3d p = R * (ray * zz) + t;
+          if (bounded && !bounds.contains(p)) continue;
           const Eigen::Vector3i c(static_cast<int>(std::floor(p.x() / block_m)),
                                   static_cast<int>(std::floor(p.y() / block_m)),
                                   static_cast<int>(std::floor(p.z() / block_m)));

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -24,6 +25,8 @@ struct TsdfOptions {
   double max_depth = 3.0;
   float max_weight = 128.0f;  // a running average over at most this many observations
   int allocation_stride = 2;  // every n-th depth pixel (in rows and columns) allocates blocks
+  // When not empty, only blocks meeting these bounds (world frame) are allocated and fused.
+  Eigen::AlignedBox3d bounds;
 
   void Validate() const;  // throws InputError naming the option
 };

@@ -34,6 +34,22 @@ void WriteAll(int fd, const std::string& content, const fs::path& path) {
 
 }  // namespace
 
+void WriteTextFile(const fs::path& path, const std::string& content) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw InputError(path.string(), "", std::string("cannot be written: ") + std::strerror(errno));
+  }
+  try {
+    WriteAll(fd, content, path);
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  if (::close(fd) != 0) {
+    throw InputError(path.string(), "", std::string("cannot be written: ") + std::strerror(errno));
+  }
+}
+
 void WriteFileAtomic(const fs::path& path, const std::string& content, bool keep_backup) {
   const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
   const fs::path temp = folder / ("." + path.filename().string() + ".tmp-" + UniqueSuffix());

@@ -12,6 +12,10 @@ namespace scenelabel {
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& content,
                      bool keep_backup = false);
 
+// Writes `content` to `path` without the temporary file and fsync: for files inside a StagedDir,
+// whose rename makes the whole folder atomic. Throws InputError naming the file on failure.
+void WriteTextFile(const std::filesystem::path& path, const std::string& content);
+
 // A folder of outputs built beside its target and renamed into place, so that an interrupted run
 // leaves either the old folder or none, never a half-written mix.
 //

@@ -1,0 +1,75 @@
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "scenelabel/cli/commands.h"
+#include "scenelabel/labels/label_scene.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/log.h"
+
+namespace scenelabel::cli {
+namespace fs = std::filesystem;
+
+void AddLabelCommand(CLI::App& app) {
+  struct Args {
+    std::vector<std::string> paths;
+    std::string annotations;
+    std::string frames;
+    LabelOptions options;
+    bool no_support = false;
+    bool no_refine = false;
+  };
+  auto args = std::make_shared<Args>();
+  LabelOptions& o = args->options;
+  CLI::App* cmd = app.add_subcommand(
+      "label",
+      "Project the 3D annotations into every colour frame: labels/instance, semantic, bbox_2d, "
+      "bbox_3d, keypoints (FORMATS.md section 4)");
+  cmd->add_option("scenes", args->paths, "Integrated scene folders, or dataset folders of them")->required();
+  cmd->add_option("--annotations", args->annotations,
+                  "Annotation file (default <scene>/annotations.json; one scene only)");
+  cmd->add_option("--frames", args->frames, "Frames to label, e.g. 0-99,150 (default all)");
+  cmd->add_option("--every", o.every, "Label every N-th frame")->capture_default_str();
+  cmd->add_flag("--no-support-removal", args->no_support,
+                "Keep floor and wall pieces inside a box as part of the object");
+  cmd->add_flag("--no-refine", args->no_refine,
+                "Label with the scene mesh as fused, without re-fusing each box finer");
+  cmd->add_option("--fine-voxel", o.fine.voxel_size, "Voxel size of the per-box re-fusion, metres")
+      ->capture_default_str();
+  cmd->add_option("--min-fitness", o.min_fitness,
+                  "Drop frames whose pose fitness in integrate_report.json is below this")
+      ->capture_default_str();
+  cmd->add_option("--depth-check", o.depth_check_m,
+                  "Clear labelled pixels where the frame's depth is nearer than the mesh by more "
+                  "than this many metres (0 = off)")
+      ->capture_default_str();
+  cmd->callback([args]() {
+    LabelOptions options = args->options;
+    options.remove_support = !args->no_support;
+    options.refine = !args->no_refine;
+    if (!args->frames.empty()) options.frames = ParseFrameList(args->frames, "--frames");
+    options.Validate();
+    std::vector<fs::path> scenes;
+    for (const std::string& path : args->paths)
+      for (const fs::path& scene : ScenesIn(path)) scenes.push_back(scene);
+    if (!args->annotations.empty()) {
+      if (scenes.size() != 1)
+        throw InputError("--annotations", "", "expected one scene with an explicit annotation file");
+      options.annotations = args->annotations;
+    }
+    for (const fs::path& scene : scenes) {
+      const LabelResult r = LabelScene(scene, options);
+      char line[512];
+      std::snprintf(line, sizeof(line),
+                    "labelled %s: %d frames (%d dropped), %lld objects; geometry %.1f s, labels "
+                    "%.1f s (%.1f frames/s) -> %s",
+                    scene.string().c_str(), r.frames_labelled, r.frames_dropped, r.objects,
+                    r.seconds_geometry, r.seconds_labels,
+                    r.seconds_labels > 0 ? r.frames_labelled / r.seconds_labels : 0.0,
+                    (scene / "labels").string().c_str());
+      LogInfo(line);
+    }
+  });
+}
+
+}  // namespace scenelabel::cli

@@ -1,0 +1,293 @@
+#include "scenelabel/labels/label_eval.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <unordered_map>
+
+#include "scenelabel/io/image_io.h"
+#include "scenelabel/io/json_util.h"
+#include "scenelabel/labels/frame_labeler.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/text.h"
+
+namespace scenelabel {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Region {
+  long long area = 0;
+  PixelBox box{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(), -1, -1};
+  void Add(int x, int y) {
+    ++area;
+    box.x_min = std::min(box.x_min, x);
+    box.y_min = std::min(box.y_min, y);
+    box.x_max = std::max(box.x_max, x + 1);
+    box.y_max = std::max(box.y_max, y + 1);
+  }
+};
+
+double BoxIou(const PixelBox& a, const PixelBox& b) {
+  if (a.Empty() || b.Empty()) return 0.0;
+  const PixelBox i{std::max(a.x_min, b.x_min), std::max(a.y_min, b.y_min), std::min(a.x_max, b.x_max),
+                   std::min(a.y_max, b.y_max)};
+  const double inter = static_cast<double>(i.Area());
+  return inter / static_cast<double>(a.Area() + b.Area() - i.Area());
+}
+
+// Per frame: regions of each ground-truth object and each label instance, and their overlaps.
+struct FrameStats {
+  std::map<int, Region> gt, pred;
+  std::map<std::pair<int, int>, long long> overlap;  // (gt, pred) -> pixels
+  std::map<int, int> gt_class;  // LabelMe: ground-truth object -> class id (-1 unknown)
+};
+
+struct Instance {
+  int class_id = -1;
+  std::string name;
+};
+
+cv::Mat ReadInstancePng(const fs::path& path, int width, int height) {
+  if (!fs::exists(path)) throw InputError(path.string(), "", "expected an instance PNG for this frame");
+  const cv::Mat m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
+  if (m.empty()) throw InputError(path.string(), "", "expected a PNG that decodes");
+  if (m.type() != CV_16UC1 && m.type() != CV_8UC1)
+    throw InputError(path.string(), "", "expected a single-channel 8- or 16-bit instance image");
+  if (width > 0 && (m.cols != width || m.rows != height)) {
+    throw InputError(path.string(), "",
+                     "expected " + std::to_string(width) + "x" + std::to_string(height) + ", got " +
+                         std::to_string(m.cols) + "x" + std::to_string(m.rows));
+  }
+  cv::Mat out;
+  m.convertTo(out, CV_16U);
+  return out;
+}
+
+void Accumulate(const cv::Mat& gt, const cv::Mat& pred, FrameStats* s) {
+  long long last_key = -1;
+  long long* last = nullptr;
+  for (int row = 0; row < gt.rows; ++row) {
+    const uint16_t* g = gt.ptr<uint16_t>(row);
+    const uint16_t* p = pred.ptr<uint16_t>(row);
+    for (int col = 0; col < gt.cols; ++col) {
+      if (g[col] == 0 && p[col] == 0) continue;
+      if (g[col]) s->gt[g[col]].Add(col, row);
+      if (p[col]) s->pred[p[col]].Add(col, row);
+      if (g[col] && p[col]) {
+        const long long key = (static_cast<long long>(g[col]) << 16) | p[col];
+        if (key != last_key) {
+          last = &s->overlap[{g[col], p[col]}];
+          last_key = key;
+        }
+        ++*last;
+      }
+    }
+  }
+}
+
+struct Accumulator {
+  std::vector<double> mask, box;
+  void Add(double m, double b) {
+    mask.push_back(m);
+    box.push_back(b);
+  }
+};
+
+void MeanStd(const std::vector<double>& v, double* mean, double* std_dev) {
+  *mean = *std_dev = 0;
+  if (v.empty()) return;
+  for (double x : v) *mean += x;
+  *mean /= static_cast<double>(v.size());
+  for (double x : v) *std_dev += (x - *mean) * (x - *mean);
+  *std_dev = std::sqrt(*std_dev / static_cast<double>(v.size()));
+}
+
+}  // namespace
+
+LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& options) {
+  if (options.gt_instances.empty() == options.labelme.empty())
+    throw InputError("--gt/--labelme", "", "expected exactly one ground truth");
+  const fs::path labels = scene / "labels";
+  const fs::path instances_json = labels / "instances.json";
+  if (!fs::exists(instances_json))
+    throw InputError(instances_json.string(), "", "expected the labels of `scenelabel label`; run it first");
+  std::map<int, Instance> instances;
+  {
+    const nlohmann::json j = ReadJsonFile(instances_json);
+    if (!j.contains("instances") || !j["instances"].is_array())
+      throw InputError(instances_json.string(), "instances", "expected an array");
+    for (const auto& item : j["instances"]) {
+      Instance inst;
+      inst.class_id = RequireInt(RequireField(item, "class_id", instances_json), "class_id", instances_json);
+      inst.name = item.value("class_name", "");
+      instances[RequireInt(RequireField(item, "value", instances_json), "value", instances_json)] = inst;
+    }
+  }
+  std::vector<std::string> stems;
+  for (const auto& e : fs::directory_iterator(labels / "instance"))
+    if (e.path().extension() == ".png") stems.push_back(e.path().stem().string());
+  std::sort(stems.begin(), stems.end());
+  if (stems.empty()) throw InputError((labels / "instance").string(), "", "expected instance PNGs");
+  const fs::path gt_dir = options.gt_instances.empty() ? options.labelme : options.gt_instances;
+  if (!fs::is_directory(gt_dir)) throw InputError(gt_dir.string(), "", "expected a folder of ground truth");
+  const bool labelme = !options.labelme.empty();
+  std::map<std::string, int> class_by_name;
+  for (const auto& [value, inst] : instances)
+    if (!inst.name.empty()) class_by_name[inst.name] = inst.class_id;
+
+  // 1. Per-frame overlaps, in parallel.
+  std::vector<FrameStats> stats(stems.size());
+  tbb::parallel_for(size_t{0}, stems.size(), [&](size_t f) {
+    const cv::Mat pred = ReadInstancePng(labels / "instance" / (stems[f] + ".png"), 0, 0);
+    cv::Mat gt;
+    if (!labelme) {
+      gt = ReadInstancePng(gt_dir / (stems[f] + ".png"), pred.cols, pred.rows);
+    } else {
+      const fs::path path = gt_dir / (stems[f] + ".json");
+      if (!fs::exists(path)) return;  // frames without a hand label are not scored
+      const nlohmann::json j = ReadJsonFile(path);
+      if (!j.contains("shapes") || !j["shapes"].is_array())
+        throw InputError(path.string(), "shapes", "expected a LabelMe file with a shapes array");
+      gt = cv::Mat::zeros(pred.size(), CV_16UC1);
+      int next = 1;
+      for (size_t s = 0; s < j["shapes"].size(); ++s) {
+        const auto& shape = j["shapes"][s];
+        const std::string where = "shapes[" + std::to_string(s) + "]";
+        const std::string label = shape.value("label", "");
+        const std::string type = shape.value("shape_type", "polygon");
+        if (!shape.contains("points") || !shape["points"].is_array())
+          throw InputError(path.string(), where, "expected points");
+        std::vector<cv::Point> points;
+        for (const auto& p : shape["points"]) {
+          if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
+            throw InputError(path.string(), where, "expected points as [x, y] pairs");
+          points.emplace_back(static_cast<int>(std::lround(p[0].get<double>())),
+                              static_cast<int>(std::lround(p[1].get<double>())));
+        }
+        if (type == "rectangle" && points.size() == 2) {
+          points = {points[0], {points[1].x, points[0].y}, points[1], {points[0].x, points[1].y}};
+        } else if (type != "polygon" || points.size() < 3) {
+          continue;  // points, lines and circles carry no mask
+        }
+        const auto it = class_by_name.find(label);
+        stats[f].gt_class[next] = it == class_by_name.end() ? -1 : it->second;
+        cv::fillPoly(gt, std::vector<std::vector<cv::Point>>{points}, cv::Scalar(next));
+        ++next;
+      }
+    }
+    Accumulate(gt, pred, &stats[f]);
+  });
+
+  // 2. Matching of ground-truth objects to label instances.
+  // Instance PNGs: once for the whole sequence, greedy on total IoU.
+  std::map<int, int> global_match;  // gt value -> label value
+  if (!labelme) {
+    std::map<int, long long> gt_area, pred_area;
+    std::map<std::pair<int, int>, long long> overlap;
+    for (const FrameStats& s : stats) {
+      for (const auto& [g, r] : s.gt) gt_area[g] += r.area;
+      for (const auto& [p, r] : s.pred) pred_area[p] += r.area;
+      for (const auto& [k, v] : s.overlap) overlap[k] += v;
+    }
+    std::vector<std::tuple<double, int, int>> pairs;
+    for (const auto& [k, v] : overlap)
+      pairs.emplace_back(double(v) / double(gt_area[k.first] + pred_area[k.second] - v), k.first, k.second);
+    std::sort(pairs.rbegin(), pairs.rend());
+    std::set<int> used;
+    for (const auto& [iou, g, p] : pairs) {
+      if (global_match.count(g) || used.count(p)) continue;
+      global_match[g] = p;
+      used.insert(p);
+    }
+  }
+
+  // 3. Scores.
+  std::map<int, Accumulator> by_class;
+  Accumulator all;
+  LabelEvalResult result;
+  for (const FrameStats& s : stats) {
+    if (labelme && s.gt.empty() && s.gt_class.empty()) continue;
+    ++result.frames;
+    std::set<int> used;
+    for (const auto& [g, region] : s.gt) {
+      if (region.area < options.min_pixels) continue;
+      int p = -1, class_id = -1;
+      if (!labelme) {
+        const auto it = global_match.find(g);
+        if (it != global_match.end()) p = it->second;
+        if (p >= 0 && instances.count(p)) class_id = instances[p].class_id;
+      } else {
+        class_id = s.gt_class.at(g);
+        long long best = 0;
+        for (const auto& [k, v] : s.overlap) {
+          if (k.first != g || used.count(k.second) || v <= best) continue;
+          if (instances.count(k.second) && instances[k.second].class_id != class_id) continue;
+          best = v;
+          p = k.second;
+        }
+        if (p >= 0) used.insert(p);
+      }
+      double mask_iou = 0, box_iou = 0;
+      const auto pred = p >= 0 ? s.pred.find(p) : s.pred.end();
+      if (pred != s.pred.end()) {
+        const auto o = s.overlap.find({g, p});
+        const double inter = o == s.overlap.end() ? 0.0 : double(o->second);
+        mask_iou = inter / double(region.area + pred->second.area - inter);
+        box_iou = BoxIou(region.box, pred->second.box);
+      }
+      by_class[class_id].Add(mask_iou, box_iou);
+      all.Add(mask_iou, box_iou);
+    }
+  }
+  if (all.mask.empty())
+    throw InputError(gt_dir.string(), "", "expected ground-truth objects of at least " +
+                                              std::to_string(options.min_pixels) + " pixels");
+  auto score = [](const Accumulator& a, ClassScore* c) {
+    c->samples = static_cast<int>(a.mask.size());
+    MeanStd(a.mask, &c->mask_iou_mean, &c->mask_iou_std);
+    MeanStd(a.box, &c->box_iou_mean, &c->box_iou_std);
+  };
+  for (const auto& [class_id, acc] : by_class) {
+    ClassScore c;
+    c.class_id = class_id;
+    c.name = "(unmatched)";
+    for (const auto& [value, inst] : instances)
+      if (inst.class_id == class_id) c.name = inst.name.empty() ? "class " + std::to_string(class_id) : inst.name;
+    score(acc, &c);
+    result.classes.push_back(c);
+    result.mean_of_classes_mask += c.mask_iou_mean / static_cast<double>(by_class.size());
+    result.mean_of_classes_box += c.box_iou_mean / static_cast<double>(by_class.size());
+  }
+  result.all.name = "all";
+  score(all, &result.all);
+  return result;
+}
+
+std::string FormatLabelTable(const LabelEvalResult& r) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof(line), "%-16s %8s   %-17s   %-17s\n", "class", "samples", "mask IoU",
+                "box IoU");
+  out += line;
+  auto row = [&](const ClassScore& c) {
+    std::snprintf(line, sizeof(line), "%-16s %8d   %.3f +- %.3f     %.3f +- %.3f\n", c.name.c_str(),
+                  c.samples, c.mask_iou_mean, c.mask_iou_std, c.box_iou_mean, c.box_iou_std);
+    out += line;
+  };
+  for (const ClassScore& c : r.classes) row(c);
+  row(r.all);
+  std::snprintf(line, sizeof(line), "%-16s %8s   %.3f             %.3f\n", "mean of classes", "",
+                r.mean_of_classes_mask, r.mean_of_classes_box);
+  out += line;
+  std::snprintf(line, sizeof(line), "(%d frames; paper, Table I: mask 0.86, box 0.86)\n", r.frames);
+  out += line;
+  return out;
+}
+
+}  // namespace scenelabel

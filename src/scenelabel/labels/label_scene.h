@@ -1,0 +1,54 @@
+// `scenelabel label`: per-frame labels (FORMATS.md §4) for an integrated, annotated scene.
+//
+// Reads scene/integrated.ply, scene/trajectory.log, camera_intrinsics.json, annotations.json and
+// the dataset's metadata.json; builds the label mesh (object_geometry.h), then labels the chosen
+// frames in parallel, one frame per core, and writes <scene>/labels/ staged and renamed into
+// place (a failed run keeps the previous labels). Frames whose pose `integrate` could not confirm
+// (integrate_report.json) are dropped and listed in labels/label_report.json.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "scenelabel/io/annotations.h"
+#include "scenelabel/labels/object_geometry.h"
+
+namespace scenelabel {
+
+struct LabelOptions {
+  std::filesystem::path annotations;  // default <scene>/annotations.json
+  std::vector<int> frames;            // frame indices (frames.csv) to label; empty = all
+  int every = 1;                      // then every n-th of them
+  bool remove_support = true;
+  bool refine = true;                 // re-fuse each box finer (needs the depth frames)
+  SupportOptions support;
+  RefineOptions fine;
+  // Frames whose per-frame fitness in integrate_report.json is below this are dropped.
+  double min_fitness = 0.5;
+  // Labelled pixels where the frame's own depth is nearer than the rendered surface by more than
+  // this (metres; 0 = off) are cleared: something is in front that the mesh lacks.
+  double depth_check_m = 0.0;
+  bool overwrite = true;  // replace an existing labels/ folder
+
+  void Validate() const;  // throws InputError naming the option
+};
+
+struct LabelResult {
+  int frames_total = 0;
+  int frames_labelled = 0;
+  int frames_dropped = 0;
+  long long objects = 0;  // (frame, box) entries written
+  size_t support_triangles = 0;
+  RefineStats refine;
+  double seconds_geometry = 0.0;
+  double seconds_labels = 0.0;
+};
+
+LabelResult LabelScene(const std::filesystem::path& scene, const LabelOptions& options);
+
+// The metadata.json that belongs to a scene: <scene>/metadata.json, else the dataset's beside it.
+// Empty path when there is none.
+std::filesystem::path FindMetadata(const std::filesystem::path& scene);
+
+}  // namespace scenelabel

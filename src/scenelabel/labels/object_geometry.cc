@@ -1,0 +1,257 @@
+#include "scenelabel/labels/object_geometry.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
+
+#include <Eigen/Eigenvalues>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <random>
+
+#include "scenelabel/recon/scene_frames.h"
+#include "scenelabel/recon/tsdf_volume.h"
+#include "scenelabel/util/error.h"
+
+namespace scenelabel {
+namespace {
+
+// Least-squares plane through points (normal oriented like `reference`).
+Plane FitPlane(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& reference) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) cov += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Plane plane;
+  plane.normal = eig.eigenvectors().col(0).normalized();
+  if (plane.normal.dot(reference) < 0) plane.normal = -plane.normal;
+  plane.offset = plane.normal.dot(mean);
+  return plane;
+}
+
+bool OnPlane(const Plane& plane, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
+             double inlier_m, double cos_max) {
+  return std::abs(plane.Distance(p)) < inlier_m && std::abs(plane.normal.dot(n)) > cos_max;
+}
+
+}  // namespace
+
+std::vector<Plane> FindSupportPlanes(const Mesh& scene, const OrientedBox& box,
+                                     const SupportOptions& options) {
+  SL_CHECK(scene.HasNormals());
+  const Eigen::AlignedBox3d outer = box.WorldBounds(options.shell_m);
+  std::vector<Eigen::Vector3d> points, normals;
+  for (size_t v = 0; v < scene.vertices.size(); ++v) {
+    const Eigen::Vector3d p = scene.vertices[v].cast<double>();
+    if (!outer.contains(p) || !box.Contains(p, options.shell_m) || box.Contains(p)) continue;
+    points.push_back(p);
+    normals.push_back(scene.normals[v].cast<double>());
+  }
+  std::vector<Plane> planes;
+  const double cos_max = std::cos(options.max_normal_deg * M_PI / 180.0);
+  const size_t needed = std::max<size_t>(
+      30, static_cast<size_t>(options.min_shell_fraction * static_cast<double>(points.size())));
+  std::vector<char> taken(points.size(), 0);
+  std::mt19937_64 rng(12345);
+  for (int round = 0; round < options.max_planes; ++round) {
+    std::vector<size_t> free;
+    for (size_t i = 0; i < points.size(); ++i)
+      if (!taken[i]) free.push_back(i);
+    if (free.size() < needed) break;
+    std::uniform_int_distribution<size_t> pick(0, free.size() - 1);
+    Plane best;
+    size_t best_count = 0;
+    for (int it = 0; it < 300; ++it) {
+      // A plane from one point and its normal, checked by a second point's normal.
+      const size_t i = free[pick(rng)];
+      Plane plane;
+      plane.normal = normals[i].normalized();
+      plane.offset = plane.normal.dot(points[i]);
+      size_t count = 0;
+      for (size_t j : free)
+        count += OnPlane(plane, points[j], normals[j], options.inlier_m, cos_max) ? 1 : 0;
+      if (count > best_count) {
+        best_count = count;
+        best = plane;
+      }
+    }
+    if (best_count < needed) break;
+    std::vector<Eigen::Vector3d> inliers;
+    for (size_t j : free)
+      if (OnPlane(best, points[j], normals[j], options.inlier_m, cos_max)) inliers.push_back(points[j]);
+    const Plane refined = FitPlane(inliers, best.normal);
+    for (size_t j : free)
+      if (OnPlane(refined, points[j], normals[j], options.inlier_m, cos_max)) taken[j] = 1;
+    planes.push_back(refined);
+  }
+  return planes;
+}
+
+namespace {
+
+// Marks the triangles of `mesh` selected by `candidate` that lie on one of `planes`.
+std::vector<char> OnSupport(const Mesh& mesh, const std::vector<Plane>& planes,
+                            const std::vector<char>& candidate, const SupportOptions& options) {
+  std::vector<char> support(mesh.triangles.size(), 0);
+  if (planes.empty()) return support;
+  const double cos_max = std::cos(options.max_normal_deg * M_PI / 180.0);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (!candidate[t]) continue;
+    for (const Plane& plane : planes) {
+      bool all = true;
+      for (int c = 0; c < 3 && all; ++c) {
+        const int v = mesh.triangles[t][c];
+        all = OnPlane(plane, mesh.vertices[v].cast<double>(), mesh.normals[v].cast<double>(),
+                      options.inlier_m, cos_max);
+      }
+      if (all) {
+        support[t] = 1;
+        break;
+      }
+    }
+  }
+  return support;
+}
+
+}  // namespace
+
+size_t RemoveSupport(LabelMesh* mesh, const Annotations& annotations,
+                     const SupportOptions& options) {
+  if (!mesh->mesh.HasNormals()) mesh->mesh.ComputeVertexNormals();
+  size_t released = 0;
+  for (size_t k = 0; k < annotations.boxes.size(); ++k) {
+    const std::vector<Plane> planes = FindSupportPlanes(mesh->mesh, annotations.boxes[k].box, options);
+    std::vector<char> owned(mesh->owner.size(), 0);
+    for (size_t t = 0; t < owned.size(); ++t) owned[t] = mesh->owner[t] == static_cast<int>(k);
+    const std::vector<char> support = OnSupport(mesh->mesh, planes, owned, options);
+    for (size_t t = 0; t < support.size(); ++t) {
+      if (support[t]) {
+        mesh->owner[t] = -1;
+        ++released;
+      }
+    }
+  }
+  return released;
+}
+
+RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>& poses,
+                          const std::vector<char>& use, const Annotations& annotations,
+                          const RefineOptions& options, const SupportOptions* support,
+                          LabelMesh* mesh) {
+  const auto start = std::chrono::steady_clock::now();
+  SL_CHECK(static_cast<int>(poses.size()) == frames.size());
+  SL_CHECK(use.size() == poses.size());
+  const int num_boxes = static_cast<int>(annotations.boxes.size());
+  RefineStats stats;
+  if (num_boxes == 0) return stats;
+  if (!mesh->mesh.HasNormals()) mesh->mesh.ComputeVertexNormals();
+
+  std::vector<std::unique_ptr<TsdfVolume>> volumes;
+  std::vector<std::array<Eigen::Vector3d, 8>> regions;
+  for (const BoxAnnotation& b : annotations.boxes) {
+    TsdfOptions o;
+    o.voxel_size = options.voxel_size;
+    o.truncation_voxels = options.truncation_voxels;
+    o.max_depth = options.max_depth;
+    o.allocation_stride = 1;
+    o.bounds = b.box.WorldBounds(options.margin_m);
+    volumes.push_back(std::make_unique<TsdfVolume>(o));
+    OrientedBox grown = b.box;
+    grown.dimensions += Eigen::Vector3d::Constant(2 * options.margin_m);
+    regions.push_back(grown.Corners());
+  }
+  const PinholeCamera& depth_camera = frames.depth_camera();
+  // Whether box k's region may be seen by frame i: some corner in front and the projected
+  // corners' bounds overlapping the image.
+  auto in_view = [&](int k, const Rigid3d& world_from_camera) {
+    const Rigid3d camera_from_world = world_from_camera.Inverse();
+    double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
+    for (const Eigen::Vector3d& c : regions[k]) {
+      const Eigen::Vector3d q = camera_from_world * c;
+      if (q.z() < 0.05) return true;  // too close to judge: fuse it
+      const Eigen::Vector2d uv = depth_camera.Project(q);
+      u0 = std::min(u0, uv.x());
+      v0 = std::min(v0, uv.y());
+      u1 = std::max(u1, uv.x());
+      v1 = std::max(v1, uv.y());
+    }
+    return u1 >= 0 && v1 >= 0 && u0 < depth_camera.width && v0 < depth_camera.height;
+  };
+
+  struct Item {
+    int index = -1;
+    cv::Mat depth;
+  };
+  int next = 0;
+  const int n = frames.size();
+  tbb::parallel_pipeline(
+      8,
+      tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
+                                  [&](tbb::flow_control& fc) {
+                                    while (next < n && !use[next]) ++next;
+                                    if (next >= n) {
+                                      fc.stop();
+                                      return -1;
+                                    }
+                                    return next++;
+                                  }) &
+          tbb::make_filter<int, Item>(tbb::filter_mode::parallel,
+                                      [&](int i) { return Item{i, frames.LoadDepth(i)}; }) &
+          tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, [&](const Item& item) {
+            tbb::parallel_for(0, num_boxes, [&](int k) {
+              if (!in_view(k, poses[item.index])) return;
+              volumes[k]->Integrate(item.depth, depth_camera, cv::Mat(), PinholeCamera(),
+                                    poses[item.index]);
+            });
+          }));
+
+  // Replace each box's coarse triangles by the fine ones that meet the box.
+  std::vector<Mesh> fine(num_boxes);
+  tbb::parallel_for(0, num_boxes, [&](int k) {
+    Mesh m = volumes[k]->ExtractMesh(options.min_weight);
+    volumes[k].reset();
+    const OrientedBox& box = annotations.boxes[k].box;
+    std::vector<char> keep(m.triangles.size(), 0);
+    for (size_t t = 0; t < m.triangles.size(); ++t) {
+      const Eigen::Vector3i& tri = m.triangles[t];
+      keep[t] = box.MeetsTriangle(m.vertices[tri.x()].cast<double>(), m.vertices[tri.y()].cast<double>(),
+                                  m.vertices[tri.z()].cast<double>());
+    }
+    if (support) {
+      const std::vector<Plane> planes = FindSupportPlanes(mesh->mesh, box, *support);
+      const std::vector<char> on = OnSupport(m, planes, keep, *support);
+      for (size_t t = 0; t < keep.size(); ++t) keep[t] = keep[t] && !on[t];
+    }
+    fine[k] = m.SelectTriangles(keep);
+  });
+  std::vector<char> keep(mesh->owner.size(), 1);
+  std::vector<char> refined(num_boxes, 0);
+  for (int k = 0; k < num_boxes; ++k) refined[k] = !fine[k].triangles.empty();
+  for (size_t t = 0; t < keep.size(); ++t) {
+    const int k = mesh->owner[t];
+    if (k >= 0 && refined[k]) {
+      keep[t] = 0;
+      ++stats.coarse_triangles_replaced;
+    }
+  }
+  LabelMesh out;
+  out.mesh = mesh->mesh.SelectTriangles(keep);
+  for (size_t t = 0; t < keep.size(); ++t)
+    if (keep[t]) out.owner.push_back(mesh->owner[t]);
+  for (int k = 0; k < num_boxes; ++k) {
+    if (!refined[k]) continue;
+    Mesh& m = fine[k];
+    if (out.mesh.HasColors() && !m.HasColors()) m.colors.assign(m.vertices.size(), Eigen::Vector3f(0.5f, 0.5f, 0.5f));
+    out.mesh.Append(m);
+    out.owner.insert(out.owner.end(), m.triangles.size(), k);
+    stats.fine_triangles += m.triangles.size();
+    ++stats.boxes_refined;
+  }
+  *mesh = std::move(out);
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return stats;
+}
+
+}  // namespace scenelabel

@@ -1,0 +1,72 @@
+// The geometry each box labels, better than "every triangle in the box" (the paper's rule):
+//
+// 1. Support removal. A loose box around an object on a floor (or against a wall) also holds a
+//    piece of that floor. Planes found in a shell around the box (scene geometry just outside
+//    it, which is background by definition of a box that holds its object) are followed into
+//    the box; triangles lying on one of them there belong to the background, not the object.
+// 2. Fine re-fusion. The scene mesh is fused at 1 cm, which rounds silhouettes by about half a
+//    voxel: several pixels on a thin leg at 1920x1440. Each box's region is fused again from all
+//    frames' depth at a finer voxel (3 mm by default) and its triangles replace the coarse ones.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "scenelabel/geometry/mesh.h"
+#include "scenelabel/geometry/rigid3d.h"
+#include "scenelabel/io/annotations.h"
+#include "scenelabel/labels/frame_labeler.h"
+
+namespace scenelabel {
+
+class SceneFrames;
+
+struct Plane {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitY();  // unit
+  double offset = 0.0;                                 // normal . p = offset on the plane
+  double Distance(const Eigen::Vector3d& p) const { return normal.dot(p) - offset; }
+};
+
+struct SupportOptions {
+  double shell_m = 0.06;          // width of the shell searched for support planes
+  double inlier_m = 0.012;        // plane distance of a support point
+  double max_normal_deg = 35.0;   // normal agreement of a support point
+  double min_shell_fraction = 0.15;  // a plane must hold this much of the shell
+  int max_planes = 3;
+};
+
+// Planes that carry at least min_shell_fraction of the scene vertices in the shell around `box`
+// (RANSAC, deterministic). `scene` must have normals.
+std::vector<Plane> FindSupportPlanes(const Mesh& scene, const OrientedBox& box,
+                                     const SupportOptions& options = {});
+
+// Sets owner -1 on triangles owned by a box whose three vertices lie on one of its support planes.
+// Returns the number of triangles released.
+size_t RemoveSupport(LabelMesh* mesh, const Annotations& annotations,
+                     const SupportOptions& options = {});
+
+struct RefineOptions {
+  double voxel_size = 0.003;      // metres (3 mm scored best on synth: 2, 3, 4 mm measured)
+  double truncation_voxels = 4.0;
+  double margin_m = 0.03;         // the region fused is the box grown by this
+  float min_weight = 3.0f;
+  double max_depth = 3.0;
+  int confidence_threshold = 2;
+};
+
+struct RefineStats {
+  int boxes_refined = 0;
+  size_t coarse_triangles_replaced = 0;
+  size_t fine_triangles = 0;
+  double seconds = 0.0;
+};
+
+// Re-fuses each box's region from the scene's depth frames (poses world_from_camera, one per
+// frame; frames with use[i] false are skipped) and replaces the triangles that box owns with the
+// finer ones (with support removal applied to them when `support` is given).
+RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>& poses,
+                          const std::vector<char>& use, const Annotations& annotations,
+                          const RefineOptions& options, const SupportOptions* support,
+                          LabelMesh* mesh);
+
+}  // namespace scenelabel

@@ -1,0 +1,67 @@
+// A CPU z-buffer rasterizer for triangle meshes: the nearest surface at every pixel centre, as a
+// triangle id and its depth. It gives what RayCaster::Render gives (same pixel convention), about
+// 30x faster on a 1920x1440 view of a 1M-triangle mesh, on one core, so callers can run one view
+// per core.
+//
+// Coverage is exact and watertight: projected vertices are snapped to 1/16 pixel and edge
+// functions are evaluated in 64-bit integers with the top-left fill rule, so a pixel centre on an
+// edge shared by two triangles belongs to exactly one of them. Triangles crossing the near plane
+// are clipped. Depth is interpolated perspective-correctly (1/z is linear in the image).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "scenelabel/geometry/mesh.h"
+#include "scenelabel/geometry/pinhole_camera.h"
+#include "scenelabel/geometry/rigid3d.h"
+
+namespace scenelabel {
+
+struct RasterImage {
+  int width = 0, height = 0;
+  std::vector<float> inv_depth;   // 1 / z (camera frame) of the nearest surface; 0 = none
+  std::vector<int32_t> triangle;  // index into the mesh's triangles; -1 = none
+
+  // Sizes the image and clears it to "nothing".
+  void Reset(int width, int height);
+  size_t Index(int row, int col) const { return static_cast<size_t>(row) * width + col; }
+  float Depth(size_t index) const { return inv_depth[index] > 0 ? 1.0f / inv_depth[index] : 0.0f; }
+};
+
+// Pixel window [col0, col1) x [row0, row1).
+struct PixelWindow {
+  int col0 = 0, row0 = 0, col1 = 0, row1 = 0;
+};
+
+class Rasterizer {
+ public:
+  // Copies the mesh, grouped into spatial chunks that are culled against each view.
+  explicit Rasterizer(const Mesh& mesh);
+
+  // Draws the mesh into `out` with depth testing against what `out` already holds (so several
+  // rasterizers can share one image: Reset it first). `out` must have the camera's size. Only
+  // pixels inside `window` are touched when it is given. Not parallel: run views in parallel.
+  void Render(const PinholeCamera& camera, const Rigid3d& world_from_camera, RasterImage* out,
+              const PixelWindow* window = nullptr) const;
+
+  // Added to the triangle ids written by Render (to tell several rasterizers apart).
+  int32_t triangle_offset = 0;
+
+  size_t num_triangles() const { return num_triangles_; }
+
+  static constexpr float kNearPlane = 0.01f;  // metres
+
+ private:
+  struct Chunk {
+    Eigen::Vector3f lo, hi;                  // bounds of its vertices
+    std::vector<Eigen::Vector3f> vertices;   // local copies
+    std::vector<Eigen::Vector3i> triangles;  // into `vertices`
+    std::vector<int32_t> ids;                // triangle index in the input mesh
+  };
+  std::vector<Chunk> chunks_;
+  size_t num_triangles_ = 0;
+};
+
+}  // namespace scenelabel
