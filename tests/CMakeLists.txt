@@ -11,3 +11,4 @@ scenelabel_test(import_e2e_test SOURCES e2e/import_e2e_test.cc e2e/real_data_e2e
 scenelabel_test(integrate_e2e_test SOURCES e2e/integrate_e2e_test.cc
   DEPS scenelabel_recon opencv_imgcodecs)
 scenelabel_test(real_recon_e2e_test SOURCES e2e/real_recon_e2e_test.cc DEPS scenelabel_recon)
+scenelabel_test(label_e2e_test SOURCES e2e/label_e2e_test.cc DEPS scenelabel_io opencv_imgcodecs opencv_imgproc)

@@ -15,6 +15,7 @@ void AddSynthCommand(CLI::App& app);
 void AddIntegrateCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
 void AddLabelCommand(CLI::App& app);
+void AddExportCommand(CLI::App& app);
 
 // A scene folder itself (it has frames.csv), or the scene folders of a dataset, sorted; throws
 // InputError naming the path otherwise.

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   scenelabel::cli::AddSynthCommand(app);
   scenelabel::cli::AddIntegrateCommand(app);
   scenelabel::cli::AddLabelCommand(app);
+  scenelabel::cli::AddExportCommand(app);
   scenelabel::cli::AddEvalCommand(app);
   try {
     app.parse(argc, argv);

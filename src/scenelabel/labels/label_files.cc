@@ -1,5 +1,6 @@
 #include "scenelabel/labels/label_files.h"
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -135,6 +136,70 @@ std::vector<Bbox2dRow> ReadBbox2dCsv(const fs::path& path) {
     rows.push_back(r);
   }
   return rows;
+}
+
+namespace {
+
+// Rows of a CSV with a fixed header, as fields; empty fields read as NaN.
+std::vector<std::vector<double>> ReadNumericCsv(const fs::path& path, const std::string& header) {
+  const std::vector<std::string> lines = SplitLines(ReadTextFile(path));
+  if (lines.empty() || Trim(lines[0]) != header)
+    throw InputError(path.string(), "line 1", "expected the header " + header);
+  const size_t columns = SplitFields(header, ',').size();
+  std::vector<std::vector<double>> rows;
+  for (size_t i = 1; i < lines.size(); ++i) {
+    const std::string line(Trim(lines[i]));
+    if (line.empty()) continue;
+    const std::string where = "line " + std::to_string(i + 1);
+    const std::vector<std::string> f = SplitFields(line, ',');
+    if (f.size() != columns) {
+      throw InputError(path.string(), where,
+                       "expected " + std::to_string(columns) + " fields, got " + std::to_string(f.size()));
+    }
+    std::vector<double> row;
+    for (const std::string& field : f) {
+      if (field.empty()) {
+        row.push_back(std::nan(""));
+        continue;
+      }
+      const std::optional<double> v = ParseDouble(field);
+      if (!v) throw InputError(path.string(), where, "expected a number, got '" + field + "'");
+      row.push_back(*v);
+    }
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+}  // namespace
+
+std::vector<Bbox3dRow> ReadBbox3dCsv(const fs::path& path) {
+  std::vector<Bbox3dRow> out;
+  for (const std::vector<double>& f : ReadNumericCsv(path, Bbox3dHeader())) {
+    Bbox3dRow r;
+    r.instance = static_cast<int>(f[0]);
+    r.class_id = static_cast<int>(f[1]);
+    r.camera_from_box.translation = {f[2], f[3], f[4]};
+    r.camera_from_box.rotation = Eigen::Quaterniond(f[8], f[5], f[6], f[7]).normalized();
+    r.dimensions = {f[9], f[10], f[11]};
+    for (int c = 0; c < 8; ++c) r.corners[c] = {f[12 + 2 * c], f[13 + 2 * c]};
+    out.push_back(r);
+  }
+  return out;
+}
+
+std::vector<KeypointRow> ReadKeypointsCsv(const fs::path& path) {
+  std::vector<KeypointRow> out;
+  for (const std::vector<double>& f : ReadNumericCsv(path, kKeypointsHeader)) {
+    KeypointRow r;
+    r.index = static_cast<int>(f[0]);
+    r.class_id = static_cast<int>(f[1]);
+    r.pixel = {f[2], f[3]};
+    r.depth = f[4];
+    r.visible = f[5] != 0;
+    out.push_back(r);
+  }
+  return out;
 }
 
 }  // namespace scenelabel

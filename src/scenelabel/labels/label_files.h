@@ -43,4 +43,22 @@ struct Bbox2dRow {
 // Throws InputError naming the file and line when the header or a field is wrong.
 std::vector<Bbox2dRow> ReadBbox2dCsv(const std::filesystem::path& path);
 
+struct Bbox3dRow {
+  int instance = 0;
+  int class_id = 0;
+  Rigid3d camera_from_box;
+  Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();
+  std::array<Eigen::Vector2d, 8> corners;  // NaN where the corner is behind the camera
+};
+std::vector<Bbox3dRow> ReadBbox3dCsv(const std::filesystem::path& path);
+
+struct KeypointRow {
+  int index = 0;
+  int class_id = 0;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+  double depth = 0.0;
+  bool visible = false;
+};
+std::vector<KeypointRow> ReadKeypointsCsv(const std::filesystem::path& path);
+
 }  // namespace scenelabel

@@ -1,0 +1,50 @@
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "scenelabel/cli/commands.h"
+#include "scenelabel/labels/export.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/log.h"
+#include "scenelabel/util/text.h"
+
+namespace scenelabel::cli {
+
+void AddExportCommand(CLI::App& app) {
+  struct Args {
+    std::string dataset, format, out, val;
+    ExportOptions options;
+  };
+  auto args = std::make_shared<Args>();
+  ExportOptions& o = args->options;
+  CLI::App* cmd = app.add_subcommand(
+      "export", "Write a labelled dataset as COCO, YOLO, YOLO segmentation, BOP or semantic PNGs");
+  cmd->add_option("dataset", args->dataset, "A dataset folder of labelled scenes, or one scene")->required();
+  cmd->add_option("--format", args->format, "coco | yolo | yolo-seg | bop | semantic")->required();
+  cmd->add_option("--out", args->out, "Output folder (must be empty or absent)")->required();
+  cmd->add_option("--val", args->val, "Scenes for the val split, by folder name: a,b,...");
+  cmd->add_option("--val-fraction", o.val_fraction, "Else put this fraction of the scenes in val")
+      ->capture_default_str();
+  cmd->add_option("--every", o.every, "Export every N-th labelled frame")->capture_default_str();
+  cmd->add_option("--min-visible-fraction", o.min_visible_fraction,
+                  "Leave out objects less visible than this")
+      ->capture_default_str();
+  cmd->add_flag("--overwrite", o.overwrite, "Replace a non-empty output folder");
+  cmd->callback([args]() {
+    ExportOptions options = args->options;
+    options.format = ParseExportFormat(args->format);
+    options.out = args->out;
+    if (!args->val.empty())
+      for (const std::string& v : SplitFields(args->val, ',')) options.val_scenes.push_back(v);
+    const ExportResult r = ExportDataset(args->dataset, options);
+    char line[512];
+    std::snprintf(line, sizeof(line),
+                  "exported %s: %d scenes, %d images, %lld objects (%lld below the visible "
+                  "fraction, %d frames skipped by label) as %s in %.1f s -> %s",
+                  args->dataset.c_str(), r.scenes, r.images, r.objects, r.skipped_objects,
+                  r.skipped_frames, args->format.c_str(), r.seconds, args->out.c_str());
+    LogInfo(line);
+  });
+}
+
+}  // namespace scenelabel::cli

@@ -1,0 +1,349 @@
+// End-to-end tests of `scenelabel label`, `export` and `eval labels` on a small synthetic scene
+// (import -> integrate -> label): IoU against the synthetic ground truth, COCO read back with a
+// decoder written here from the COCO spec, YOLO and BOP field by field, and the bad-input cases
+// (one line naming the file, nothing half-written).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+
+#include "scenelabel/io/annotations.h"
+#include "scenelabel/io/image_io.h"
+#include "scenelabel/io/poses.h"
+#include "scenelabel/io/scene_layout.h"
+#include "scenelabel/util/text.h"
+#include "testing/testing.h"
+
+namespace scenelabel {
+namespace {
+namespace fs = std::filesystem;
+using testing::CliResult;
+using testing::RunCli;
+using testing::TempDir;
+
+nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadTextFile(path)); }
+
+// COCO compressed RLE, decoded as the COCO API specifies it (independent of our encoder):
+// characters carry 5 bits each (value - 48), 0x20 = more follows, 0x10 on the last = negative;
+// counts after the second are differences to the count two before; runs are column-major and
+// start with background.
+cv::Mat DecodeCocoRle(const std::string& s, int h, int w) {
+  std::vector<long long> counts;
+  size_t p = 0;
+  while (p < s.size()) {
+    long long x = 0;
+    int k = 0;
+    for (bool more = true; more; ++k) {
+      const long long c = s[p++] - 48;
+      x |= (c & 0x1f) << (5 * k);
+      more = c & 0x20;
+      if (!more && (c & 0x10)) x |= -1LL << (5 * (k + 1));
+    }
+    if (counts.size() > 2) x += counts[counts.size() - 2];
+    counts.push_back(x);
+  }
+  cv::Mat mask = cv::Mat::zeros(h, w, CV_8UC1);
+  long long pos = 0;
+  for (size_t i = 0; i < counts.size(); ++i) {
+    for (long long j = 0; j < counts[i]; ++j, ++pos) {
+      if (i % 2 == 1) mask.at<uint8_t>(static_cast<int>(pos % h), static_cast<int>(pos / h)) = 1;
+    }
+  }
+  EXPECT_EQ(pos, 1LL * h * w);
+  return mask;
+}
+
+TEST(CocoRle, KnownStrings) {
+  // 3x3 with the centre set: runs 4, 1, 4.
+  cv::Mat m = DecodeCocoRle("414", 3, 3);
+  EXPECT_EQ(cv::countNonZero(m), 1);
+  EXPECT_EQ(m.at<uint8_t>(1, 1), 1);
+  // Runs 1, 40, 1, 5 on a 47x1 column: 40 needs two characters, 5 - 40 is negative.
+  m = DecodeCocoRle("1X11mN", 47, 1);
+  EXPECT_EQ(cv::countNonZero(m), 45);
+  EXPECT_EQ(m.at<uint8_t>(0, 0), 0);
+  EXPECT_EQ(m.at<uint8_t>(41, 0), 0);
+}
+
+class LabelE2E : public ::testing::Test {
+ protected:
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  // A 60-frame 320x240 synthetic capture, imported and integrated once per process.
+  static fs::path Scene() {
+    if (!dir_) {
+      dir_ = new TempDir();
+      const fs::path d = dir_->path();
+      for (const auto& args : std::vector<std::vector<std::string>>{
+               {"synth", (d / "cap").string(), "--seed", "4", "--frames", "60", "--width", "320",
+                "--height", "240", "-q"},
+               {"import", (d / "cap").string(), "--out", (d / "ds").string(), "-q"},
+               {"integrate", (d / "ds").string(), "-q"},
+               {"label", (d / "ds").string(), "-q"}}) {
+        const CliResult r = RunCli(args);
+        setup_error_ += r.exit_code == 0 ? "" : r.err;
+      }
+    }
+    EXPECT_TRUE(setup_error_.empty()) << setup_error_;
+    return dir_->path() / "ds" / "cap";
+  }
+  fs::path CopyScene(const std::string& name) {
+    const fs::path to = work_.path() / "ds" / name;
+    testing::CopyTree(Scene(), to);
+    fs::copy_file(Scene().parent_path() / "metadata.json", work_.path() / "ds" / "metadata.json",
+                  fs::copy_options::overwrite_existing);
+    return to;
+  }
+  // label must fail with exit 2 naming `file`, and leave labels/ as it was.
+  void ExpectBadLabel(const fs::path& scene, const fs::path& file, const std::string& fragment,
+                      std::vector<std::string> extra = {}) {
+    const std::string before = ReadTextFile(scene / "labels" / "label_report.json");
+    std::vector<std::string> args = {"label", scene.string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    testing::ExpectInputError(RunCli(args), file.string(), fragment);
+    EXPECT_EQ(ReadTextFile(scene / "labels" / "label_report.json"), before) << "labels/ changed";
+    for (const auto& entry : fs::directory_iterator(scene))
+      EXPECT_EQ(entry.path().filename().string().find(".labels.partial"), std::string::npos);
+  }
+  static TempDir* dir_;
+  static std::string setup_error_;
+  TempDir work_;
+};
+TempDir* LabelE2E::dir_ = nullptr;
+std::string LabelE2E::setup_error_;
+
+TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
+  const fs::path scene = Scene();
+  const std::vector<FrameRecord> frames = ReadFramesCsv(scene / "frames.csv");
+  for (const char* sub : {"instance", "semantic"}) {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(scene / "labels" / sub)) n += e.path().extension() == ".png";
+    EXPECT_EQ(n, static_cast<int>(frames.size())) << sub;
+  }
+  const cv::Mat instance = ReadDepthPng(scene / "labels" / "instance" / "000030.png", 320, 240);
+  EXPECT_GT(cv::countNonZero(instance), 1000);
+  const nlohmann::json report = ReadJson(scene / "labels" / "label_report.json");
+  EXPECT_EQ(report["frames"]["labelled"], 60);
+  EXPECT_EQ(report["geometry"]["boxes_refined"], 5);
+  EXPECT_GT(report["geometry"]["support_triangles_released"].get<int>(), 0);
+
+  const CliResult eval = RunCli({"eval", "labels", scene.string(), "--json"});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const nlohmann::json scores = nlohmann::json::parse(eval.out);
+  std::printf("mask IoU %.3f, box IoU %.3f\n", scores["mask_iou_mean"].get<double>(),
+              scores["box_iou_mean"].get<double>());
+  EXPECT_GT(scores["mask_iou_mean"].get<double>(), 0.85);
+  EXPECT_GT(scores["box_iou_mean"].get<double>(), 0.85);
+  EXPECT_EQ(scores["classes"].size(), 5u);
+  // The table prints every class.
+  const CliResult table = RunCli({"eval", "labels", scene.string()});
+  for (const char* name : {"box", "bottle", "pole", "pouf", "stool", "all"})
+    EXPECT_NE(table.out.find(name), std::string::npos) << table.out;
+
+  // The paper's plain rule (every triangle in the box) scores clearly lower.
+  const fs::path plain = CopyScene("plain");
+  ASSERT_EQ(RunCli({"label", plain.string(), "--no-refine", "--no-support-removal", "-q"}).exit_code, 0);
+  const nlohmann::json plain_scores =
+      nlohmann::json::parse(RunCli({"eval", "labels", plain.string(), "--json"}).out);
+  EXPECT_LT(plain_scores["mask_iou_mean"].get<double>(), scores["mask_iou_mean"].get<double>() - 0.05);
+}
+
+TEST_F(LabelE2E, FramesAndEverySelectFrames) {
+  const fs::path scene = CopyScene("some");
+  ASSERT_EQ(RunCli({"label", scene.string(), "--frames", "0-9,40", "--every", "2", "--no-refine", "-q"}).exit_code, 0);
+  std::set<std::string> stems;
+  for (const auto& e : fs::directory_iterator(scene / "labels" / "bbox_2d")) stems.insert(e.path().stem().string());
+  EXPECT_EQ(stems, (std::set<std::string>{"000000", "000002", "000004", "000006", "000008", "000040"}));
+}
+
+TEST_F(LabelE2E, CocoReadsBackToTheMasks) {
+  const fs::path scene = Scene();
+  const fs::path out = work_.path() / "coco";
+  ASSERT_EQ(RunCli({"export", scene.parent_path().string(), "--format", "coco", "--out", out.string(), "--every", "10", "-q"}).exit_code, 0);
+  const nlohmann::json coco = ReadJson(out / "annotations" / "instances_train.json");
+  ASSERT_EQ(coco["images"].size(), 6u);
+  std::set<long long> image_ids, annotation_ids;
+  std::map<long long, std::string> file_of;
+  for (const auto& im : coco["images"]) {
+    EXPECT_TRUE(image_ids.insert(im["id"].get<long long>()).second);
+    EXPECT_EQ(im["width"], 320);
+    EXPECT_EQ(im["height"], 240);
+    EXPECT_TRUE(fs::exists(out / "images" / "train" / im["file_name"].get<std::string>()));
+    file_of[im["id"]] = im["file_name"];
+  }
+  std::map<int, std::string> categories;
+  for (const auto& c : coco["categories"]) categories[c["id"]] = c["name"];
+  EXPECT_EQ(categories.size(), 5u);
+  EXPECT_EQ(categories[1], "box");
+  ASSERT_GE(coco["annotations"].size(), 20u);
+  for (const auto& a : coco["annotations"]) {
+    EXPECT_TRUE(annotation_ids.insert(a["id"].get<long long>()).second);
+    ASSERT_TRUE(image_ids.count(a["image_id"].get<long long>()));
+    EXPECT_TRUE(categories.count(a["category_id"].get<int>()));
+    EXPECT_EQ(a["iscrowd"], 0);
+    const auto& seg = a["segmentation"];
+    ASSERT_EQ(seg["size"][0], 240);
+    ASSERT_EQ(seg["size"][1], 320);
+    const cv::Mat mask = DecodeCocoRle(seg["counts"].get<std::string>(), 240, 320);
+    // The mask is exactly that instance's pixels in the PNG.
+    const std::string file = file_of[a["image_id"].get<long long>()];
+    const std::string stem = file.substr(file.size() - 10, 6);
+    const cv::Mat instance = ReadDepthPng(scene / "labels" / "instance" / (stem + ".png"));
+    cv::Mat expected = instance == (a["instance"].get<int>() + 1);
+    EXPECT_EQ(cv::countNonZero(expected != (mask * 255)), 0);
+    EXPECT_EQ(a["area"].get<long long>(), cv::countNonZero(mask));
+    const cv::Rect r = cv::boundingRect(mask);
+    EXPECT_EQ(a["bbox"], nlohmann::json({r.x, r.y, r.width, r.height}));
+  }
+}
+
+TEST_F(LabelE2E, YoloAndBopFollowTheirSpecs) {
+  const fs::path scene = Scene();
+  const fs::path yolo = work_.path() / "yolo", seg = work_.path() / "seg", bop = work_.path() / "bop";
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "yolo", "--out", yolo.string(), "--every", "20", "-q"}).exit_code, 0);
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "yolo-seg", "--out", seg.string(), "--every", "20", "-q"}).exit_code, 0);
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "bop", "--out", bop.string(), "--every", "20", "-q"}).exit_code, 0);
+  // dataset.yaml: path, train, val, names 0..4.
+  const std::string yaml = ReadTextFile(yolo / "dataset.yaml");
+  for (const char* key : {"\npath: ", "\ntrain: images/train", "\nval: ", "\nnames:\n  0: 'box'", "\n  4: 'stool'"})
+    EXPECT_NE(yaml.find(key), std::string::npos) << key << " in\n" << yaml;
+  // Each image has a label file of lines "class cx cy w h", normalised, matching bbox_2d.
+  const std::vector<std::string> lines = SplitLines(ReadTextFile(yolo / "labels" / "train" / "cap_000020.txt"));
+  EXPECT_TRUE(fs::exists(yolo / "images" / "train" / "cap_000020.jpg"));
+  int objects = 0;
+  for (const std::string& line : lines) {
+    if (line.empty()) continue;
+    const std::vector<std::string> f = SplitWhitespace(line);
+    ASSERT_EQ(f.size(), 5u) << line;
+    EXPECT_LT(*ParseInt(f[0]), 5);
+    for (int k = 1; k < 5; ++k) {
+      EXPECT_GE(*ParseDouble(f[k]), 0.0);
+      EXPECT_LE(*ParseDouble(f[k]), 1.0);
+    }
+    ++objects;
+  }
+  int rows = -1;  // the header
+  for (const std::string& line : SplitLines(ReadTextFile(scene / "labels" / "bbox_2d" / "000020.csv")))
+    rows += !line.empty();
+  EXPECT_EQ(objects, rows);
+  // Segmentation: "class x1 y1 x2 y2 ...", at least 3 points, normalised.
+  for (const std::string& line : SplitLines(ReadTextFile(seg / "labels" / "train" / "cap_000020.txt"))) {
+    if (line.empty()) continue;
+    const std::vector<std::string> f = SplitWhitespace(line);
+    EXPECT_EQ(f.size() % 2, 1u);
+    EXPECT_GE(f.size(), 7u);
+    for (size_t k = 1; k < f.size(); ++k) EXPECT_LE(*ParseDouble(f[k]), 1.0);
+  }
+  // BOP: cam_K row-major, cam_R_m2c a rotation, cam_t_m2c in mm equal to bbox_3d's centre.
+  const fs::path dir = bop / "train" / "000001";
+  const nlohmann::json camera = ReadJson(dir / "scene_camera.json");
+  const nlohmann::json gt = ReadJson(dir / "scene_gt.json");
+  const nlohmann::json info = ReadJson(dir / "scene_gt_info.json");
+  ASSERT_TRUE(camera.contains("20"));
+  EXPECT_EQ(camera["20"]["cam_K"].size(), 9u);
+  EXPECT_EQ(camera["20"]["cam_K"][8], 1.0);
+  EXPECT_EQ(camera["20"]["cam_K"][1], 0.0);
+  EXPECT_TRUE(fs::exists(dir / "rgb" / "000020.jpg"));
+  const std::vector<std::string> b3 = SplitLines(ReadTextFile(scene / "labels" / "bbox_3d" / "000020.csv"));
+  ASSERT_EQ(gt["20"].size(), info["20"].size());
+  ASSERT_GE(gt["20"].size(), 1u);
+  const std::vector<std::string> first = SplitFields(b3[1], ',');
+  EXPECT_NEAR(gt["20"][0]["cam_t_m2c"][2].get<double>(), 1000 * *ParseDouble(first[4]), 1e-6);
+  Eigen::Matrix3d R;
+  for (int k = 0; k < 9; ++k) R(k / 3, k % 3) = gt["20"][0]["cam_R_m2c"][k];
+  EXPECT_LT((R * R.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+  EXPECT_GE(gt["20"][0]["obj_id"].get<int>(), 1);
+  const auto& i0 = info["20"][0];
+  EXPECT_EQ(i0["bbox_visib"].size(), 4u);
+  EXPECT_GT(i0["visib_fract"].get<double>(), 0.0);
+  EXPECT_LE(i0["visib_fract"].get<double>(), 1.0);
+  EXPECT_TRUE(fs::exists(dir / "mask_visib" / "000020_000000.png"));
+}
+
+TEST_F(LabelE2E, SemanticExportAndSplitsAndReport) {
+  const fs::path scene = CopyScene("b");
+  testing::CopyTree(Scene(), scene.parent_path() / "a");
+  const fs::path out = work_.path() / "sem";
+  ASSERT_EQ(RunCli({"export", scene.parent_path().string(), "--format", "semantic", "--out", out.string(), "--val", "b", "--every", "30", "--min-visible-fraction", "0.5", "-q"}).exit_code, 0);
+  EXPECT_TRUE(fs::exists(out / "train" / "masks" / "a_000030.png"));
+  EXPECT_TRUE(fs::exists(out / "val" / "masks" / "b_000030.png"));
+  const cv::Mat mask = ReadGrayPng(out / "val" / "masks" / "b_000030.png", 320, 240);
+  double max_value = 0;
+  cv::minMaxLoc(mask, nullptr, &max_value);
+  EXPECT_GE(max_value, 1);
+  EXPECT_LE(max_value, 5);
+  const nlohmann::json report = ReadJson(out / "export_report.json");
+  EXPECT_EQ(report["images"], 4);
+  EXPECT_EQ(report["scenes"][1]["split"], "val");
+  EXPECT_TRUE(report["objects_per_class"].contains("stool"));
+  // A non-empty output folder is refused, and replaced with --overwrite.
+  testing::ExpectInputError(RunCli({"export", scene.string(), "--format", "coco", "--out", out.string()}),
+                            out.string(), "--overwrite");
+  EXPECT_TRUE(fs::exists(out / "export_report.json"));
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "coco", "--out", out.string(), "--overwrite", "-q"}).exit_code, 0);
+  EXPECT_TRUE(fs::exists(out / "annotations" / "instances_train.json"));
+  EXPECT_FALSE(fs::exists(out / "train"));
+}
+
+TEST_F(LabelE2E, BadInputGivesOneLineAndKeepsTheLabels) {
+  const fs::path scene = CopyScene("bad");
+  const fs::path annotations = scene / "annotations.json";
+  const std::string good = ReadTextFile(annotations);
+  nlohmann::json a = nlohmann::json::parse(good);
+
+  a["bounding_boxes"][0]["dimensions"] = {0.2, 0.0, 0.2};
+  testing::WriteText(annotations, a.dump());
+  ExpectBadLabel(scene, annotations, "dimensions");
+  a["bounding_boxes"][0]["dimensions"] = {0.2, -0.1, 0.2};
+  testing::WriteText(annotations, a.dump());
+  ExpectBadLabel(scene, annotations, "dimensions");
+
+  a = nlohmann::json::parse(good);
+  a["bounding_boxes"][1]["class_id"] = 17;
+  a["bounding_boxes"][1]["instance_id"] = 17;
+  testing::WriteText(annotations, a.dump());
+  ExpectBadLabel(scene, annotations, "class_id 17 is not in");
+
+  testing::WriteText(annotations, R"({"bounding_boxes": []})");
+  ExpectBadLabel(scene, annotations, "not annotated");
+  testing::WriteText(annotations, good);
+
+  // Options.
+  ExpectBadLabel(scene, "--every", "expected", {"--every", "0"});
+  ExpectBadLabel(scene, "--frames", "not in", {"--frames", "500"});
+  ExpectBadLabel(scene, "--frames", "ranges", {"--frames", "3-x"});
+
+  // A trajectory with a pose too few, then none; a missing mesh; a missing colour frame.
+  const fs::path log = scene / "scene" / "trajectory.log";
+  std::vector<Rigid3d> poses = ReadTrajectoryLog(log);
+  const std::vector<Rigid3d> all_poses = poses;
+  poses.pop_back();
+  WriteTrajectoryLog(log, poses);
+  ExpectBadLabel(scene, log, "expected 60 poses");
+  fs::remove(log);
+  ExpectBadLabel(scene, log, "run it first");
+  WriteTrajectoryLog(log, all_poses);
+  const fs::path mesh = scene / "scene" / "integrated.ply";
+  fs::rename(mesh, scene / "mesh.ply");
+  ExpectBadLabel(scene, mesh, "run it first");
+  fs::rename(scene / "mesh.ply", mesh);
+  fs::rename(scene / "color" / "000007.jpg", scene / "000007.jpg");
+  ExpectBadLabel(scene, scene / "color", "000007");
+  fs::rename(scene / "000007.jpg", scene / "color" / "000007.jpg");
+
+  // A quaternion that is not unit length is normalised with a warning naming the box.
+  a = nlohmann::json::parse(good);
+  a["bounding_boxes"][2]["orientation"] = {{"w", 2.0}, {"x", 0.0}, {"y", 0.0}, {"z", 0.0}};
+  testing::WriteText(annotations, a.dump());
+  const CliResult r = RunCli({"label", scene.string(), "--every", "30", "--no-refine"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bounding_boxes[2]"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace scenelabel
