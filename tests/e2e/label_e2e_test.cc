@@ -289,6 +289,25 @@ TEST_F(LabelE2E, SemanticExportAndSplitsAndReport) {
   EXPECT_FALSE(fs::exists(out / "train"));
 }
 
+TEST_F(LabelE2E, PreviewDrawsTheLabels) {
+  const fs::path scene = Scene();
+  const fs::path out = work_.path() / "preview";
+  ASSERT_EQ(RunCli({"preview", scene.string(), "--frames", "0,30", "--out", out.string(), "--scale", "1", "-q"}).exit_code, 0);
+  ASSERT_TRUE(fs::exists(out / "000030.jpg"));
+  EXPECT_FALSE(fs::exists(out / "000010.jpg"));
+  // Drawn pixels differ from the colour frame where the objects are, and not in a corner far away.
+  const cv::Mat drawn = ReadColorImage(out / "000030.jpg", 320, 240);
+  const cv::Mat color = ReadColorImage(scene / "color" / "000030.jpg", 320, 240);
+  const cv::Mat instance = ReadDepthPng(scene / "labels" / "instance" / "000030.png");
+  cv::Mat diff;
+  cv::absdiff(drawn, color, diff);
+  cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+  EXPECT_GT(cv::mean(diff, instance > 0)[0], 20.0);
+  const fs::path mp4 = work_.path() / "preview.mp4";
+  ASSERT_EQ(RunCli({"preview", scene.string(), "--every", "20", "--out", mp4.string(), "-q"}).exit_code, 0);
+  EXPECT_GT(fs::file_size(mp4), 1000u);
+}
+
 TEST_F(LabelE2E, BadInputGivesOneLineAndKeepsTheLabels) {
   const fs::path scene = CopyScene("bad");
   const fs::path annotations = scene / "annotations.json";

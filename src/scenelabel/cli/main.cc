@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   scenelabel::cli::AddIntegrateCommand(app);
   scenelabel::cli::AddLabelCommand(app);
   scenelabel::cli::AddExportCommand(app);
+  scenelabel::cli::AddPreviewCommand(app);
   scenelabel::cli::AddEvalCommand(app);
   try {
     app.parse(argc, argv);
