@@ -30,6 +30,7 @@ demo: build
 bench: build
 	@bash bench/run.sh $(SCENELABEL)
 	@bash bench/integrate.sh $(SCENELABEL)
+	@bash bench/label.sh $(SCENELABEL)
 
 format:
 	clang-format -i $$(git ls-files '*.cc' '*.h')

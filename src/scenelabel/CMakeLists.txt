@@ -1,5 +1,5 @@
 # Layers, each linking only the ones below it (see docs/architecture.md):
-# util -> geometry -> io -> render -> {importers, recon, labels} -> synth -> cli
+# util -> geometry -> io -> render -> {importers, recon -> labels, synth} -> cli
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(io)

@@ -45,6 +45,50 @@ struct BoxTest {
   }
 };
 
+// Pixel bounds [col0, col1) x [row0, row1) of the box's projection: where its surface points can
+// appear. The whole image when a corner is behind the camera; empty when it is outside.
+PixelWindow ProjectedWindow(const OrientedBox& box, const PinholeCamera& camera,
+                            const Rigid3d& camera_from_world) {
+  const int w = camera.width, h = camera.height;
+  double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
+  for (const Eigen::Vector3d& corner : box.Corners()) {
+    const Eigen::Vector3d q = camera_from_world * corner;
+    if (q.z() <= 1e-6) return {0, 0, w, h};
+    const Eigen::Vector2d uv = camera.Project(q);
+    u0 = std::min(u0, uv.x());
+    v0 = std::min(v0, uv.y());
+    u1 = std::max(u1, uv.x());
+    v1 = std::max(v1, uv.y());
+  }
+  PixelWindow win;
+  win.col0 = static_cast<int>(std::clamp(std::floor(u0), 0.0, double(w)));
+  win.row0 = static_cast<int>(std::clamp(std::floor(v0), 0.0, double(h)));
+  win.col1 = static_cast<int>(std::clamp(std::ceil(u1) + 1, 0.0, double(w)));
+  win.row1 = static_cast<int>(std::clamp(std::ceil(v1) + 1, 0.0, double(h)));
+  return win;
+}
+
+// Replaces overlapping windows by their common bounds until no two overlap.
+void MergeWindows(std::vector<PixelWindow>* windows) {
+  auto overlap = [](const PixelWindow& a, const PixelWindow& b) {
+    return a.col0 < b.col1 && b.col0 < a.col1 && a.row0 < b.row1 && b.row0 < a.row1;
+  };
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (size_t i = 0; i < windows->size() && !merged; ++i) {
+      for (size_t j = i + 1; j < windows->size() && !merged; ++j) {
+        PixelWindow& a = (*windows)[i];
+        const PixelWindow& b = (*windows)[j];
+        if (!overlap(a, b)) continue;
+        a = {std::min(a.col0, b.col0), std::min(a.row0, b.row0), std::max(a.col1, b.col1),
+             std::max(a.row1, b.row1)};
+        windows->erase(windows->begin() + static_cast<long>(j));
+        merged = true;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 LabelMesh PlainLabelMesh(const Mesh& scene, const Annotations& annotations) {
@@ -102,6 +146,7 @@ FrameLabeler::FrameLabeler(LabelMesh mesh, const Annotations& annotations)
   m.label_mesh = std::move(mesh);
   const Mesh& scene = m.label_mesh.mesh;
   m.scene = std::make_unique<Rasterizer>(scene);
+  m.scene->SetTriangleValues(m.label_mesh.owner);  // the scene image holds owners
   m.boxes = annotations.boxes;
   m.keypoints = annotations.keypoints;
   m.rectangles = annotations.rectangles;
@@ -144,12 +189,31 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
         origin + R * Eigen::Vector3d((col - cam.cx) / cam.fx * z, (row - cam.cy) / cam.fy * z, z));
   };
 
-  // 1. The nearest surface per pixel, and the box that owns it.
+  // 1. Where labels can be: a box's surface points project inside the bounds of its projected
+  // corners (the whole image when a corner is behind the camera), keypoints at their pixels.
+  // Only those windows are rendered (merged until disjoint), which is exact and saves the rest.
+  std::vector<PixelWindow> box_window(num_boxes);
+  std::vector<PixelWindow> windows;
+  for (int k = 0; k < num_boxes; ++k) {
+    box_window[k] = ProjectedWindow(m.boxes[k].box, camera, camera_from_world);
+    if (box_window[k].col1 > box_window[k].col0 && box_window[k].row1 > box_window[k].row0)
+      windows.push_back(box_window[k]);
+  }
+  std::vector<Eigen::Vector3d> keypoint_camera(m.keypoints.size());
+  for (size_t i = 0; i < m.keypoints.size(); ++i) {
+    const Eigen::Vector3d q = camera_from_world * m.keypoints[i].position;
+    keypoint_camera[i] = q;
+    if (q.z() <= 1e-6) continue;
+    const Eigen::Vector2d uv = camera.Project(q);
+    const int col = static_cast<int>(std::lround(uv.x())), row = static_cast<int>(std::lround(uv.y()));
+    if (col >= 0 && row >= 0 && col < w && row < h) windows.push_back({col, row, col + 1, row + 1});
+  }
+  if (output_depth) windows = {PixelWindow{0, 0, w, h}};
+  MergeWindows(&windows);
+
   RasterImage& image = m.scene_image.local();
-  image.Reset(w, h);
-  m.scene->Render(camera, world_from_camera, &image);
+  if (image.width != w || image.height != h) image.Reset(w, h);
   std::vector<Bounds> visible(num_boxes);
-  const int32_t* owner = m.label_mesh.owner.data();
   // Colour pixel -> nearest depth pixel, per column and per row.
   std::vector<int> depth_col, depth_row;
   if (depth_check) {
@@ -168,20 +232,23 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
     const float measured = depth_check->depth_m.at<float>(dr, dc);
     return measured > 0 && measured < z - depth_check->tolerance_m;
   };
-  for (int row = 0; row < h; ++row) {
-    uint16_t* dst = out.instance.ptr<uint16_t>(row);
-    float* depth = output_depth ? out.depth.ptr<float>(row) : nullptr;
-    const size_t base = image.Index(row, 0);
-    for (int col = 0; col < w; ++col) {
-      const int32_t tri = image.triangle[base + col];
-      if (tri < 0) continue;
-      const float z = 1.0f / image.inv_depth[base + col];
-      if (depth) depth[col] = z;
-      const int k = owner[tri];
-      if (k < 0 || !m.tests[k].Contains(point(camera, col, row, z))) continue;
-      if (depth_check && measured_in_front(col, row, z)) continue;
-      dst[col] = static_cast<uint16_t>(k + 1);
-      visible[k].Add(col, row);
+  for (const PixelWindow& win : windows) image.Clear(win);
+  m.scene->Render(camera, world_from_camera, &image, windows);
+  for (const PixelWindow& win : windows) {
+    for (int row = win.row0; row < win.row1; ++row) {
+      uint16_t* dst = out.instance.ptr<uint16_t>(row);
+      float* depth = output_depth ? out.depth.ptr<float>(row) : nullptr;
+      const size_t base = image.Index(row, 0);
+      for (int col = win.col0; col < win.col1; ++col) {
+        if (depth && image.inv_depth[base + col] > 0) depth[col] = 1.0f / image.inv_depth[base + col];
+        const int k = image.triangle[base + col];  // the owner (SetTriangleValues)
+        if (k < 0) continue;
+        const float z = 1.0f / image.inv_depth[base + col];
+        if (!m.tests[k].Contains(point(camera, col, row, z))) continue;
+        if (depth_check && measured_in_front(col, row, z)) continue;
+        dst[col] = static_cast<uint16_t>(k + 1);
+        visible[k].Add(col, row);
+      }
     }
   }
 
@@ -197,30 +264,12 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
     label.camera_from_box = camera_from_world * a.box.WorldFromBox();
     label.dimensions = a.box.dimensions;
     const auto corners = a.box.Corners();
-    // Pixel window of the box's projection (the whole image when a corner is behind the camera).
-    PixelWindow window{0, 0, w, h};
-    bool all_in_front = true;
-    double cu0 = 1e18, cv0 = 1e18, cu1 = -1e18, cv1 = -1e18;
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3d q = camera_from_world * corners[c];
       label.corner_depths[c] = q.z();
-      if (q.z() <= 1e-6) {
-        all_in_front = false;
-        label.corners[c] = Eigen::Vector2d(std::nan(""), std::nan(""));
-        continue;
-      }
-      label.corners[c] = camera.Project(q);
-      cu0 = std::min(cu0, label.corners[c].x());
-      cv0 = std::min(cv0, label.corners[c].y());
-      cu1 = std::max(cu1, label.corners[c].x());
-      cv1 = std::max(cv1, label.corners[c].y());
+      label.corners[c] = q.z() > 1e-6 ? camera.Project(q) : Eigen::Vector2d(std::nan(""), std::nan(""));
     }
-    if (all_in_front) {
-      window.col0 = static_cast<int>(std::clamp(std::floor(cu0), 0.0, double(w)));
-      window.row0 = static_cast<int>(std::clamp(std::floor(cv0), 0.0, double(h)));
-      window.col1 = static_cast<int>(std::clamp(std::ceil(cu1) + 1, 0.0, double(w)));
-      window.row1 = static_cast<int>(std::clamp(std::ceil(cv1) + 1, 0.0, double(h)));
-    }
+    const PixelWindow& window = box_window[k];
     for (const Eigen::Vector3d& v : m.in_box_vertices[k]) {
       const Eigen::Vector3d q = camera_from_world * v;
       if (q.z() <= 1e-6) {
@@ -265,7 +314,7 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
     KeypointLabel label;
     label.index = i;
     label.class_id = kp.class_id;
-    const Eigen::Vector3d q = camera_from_world * kp.position;
+    const Eigen::Vector3d& q = keypoint_camera[i];
     label.depth = q.z();
     if (q.z() > 1e-6) {
       label.pixel = camera.Project(q);

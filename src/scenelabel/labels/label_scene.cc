@@ -188,6 +188,7 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
   const PinholeCamera camera = intrinsics.color;
   Progress progress("label", static_cast<long long>(to_label.size()));
   std::atomic<long long> objects{0};
+  std::atomic<long long> label_ns{0}, write_ns{0};
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, to_label.size(), 1), [&](const tbb::blocked_range<size_t>& range) {
         for (size_t j = range.begin(); j < range.end(); ++j) {
@@ -199,8 +200,12 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
             check->camera = frames->depth_camera();
             check->tolerance_m = options.depth_check_m;
           }
+          const auto t0 = Clock::now();
           const FrameLabels labels = labeler.Label(camera, poses[i], check.get());
+          const auto t1 = Clock::now();
           WriteFrameLabelFiles(staged.path(), FrameStem(records[i].frame), labels, annotations);
+          label_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
+          write_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t1).count();
           objects += static_cast<long long>(labels.boxes.size());
           progress.Advance();
         }
@@ -210,6 +215,8 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
   result.frames_labelled = static_cast<int>(to_label.size());
   result.objects = objects;
   result.seconds_labels = Since(t_labels);
+  result.seconds_label_frames = 1e-9 * static_cast<double>(label_ns);
+  result.seconds_write_frames = 1e-9 * static_cast<double>(write_ns);
   nlohmann::json report = {
       {"version", 1},
       {"frames", {{"selected", result.frames_total}, {"labelled", result.frames_labelled},
@@ -226,7 +233,13 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
       {"min_fitness", options.min_fitness},
       {"annotations", annotations_path.string()},
       {"metadata", metadata_path.string()},
-      {"seconds", {{"geometry", result.seconds_geometry}, {"labels", result.seconds_labels}}}};
+      {"triangles", labeler.label_mesh().mesh.triangles.size()},
+      {"image_size", {camera.width, camera.height}},
+      {"seconds", {{"geometry", result.seconds_geometry},
+                   {"labels", result.seconds_labels},
+                   {"frames_per_second", result.seconds_labels > 0 ? result.frames_labelled / result.seconds_labels : 0.0},
+                   {"thread_seconds_label", result.seconds_label_frames},
+                   {"thread_seconds_write", result.seconds_write_frames}}}};
   WriteJsonFile(staged.path() / "label_report.json", report);
   staged.Commit();
   return result;

@@ -42,7 +42,10 @@ struct LabelResult {
   size_t support_triangles = 0;
   RefineStats refine;
   double seconds_geometry = 0.0;
-  double seconds_labels = 0.0;
+  double seconds_labels = 0.0;  // wall time of the frame loop
+  // Thread time summed over frames, per step (what bounds the frame rate).
+  double seconds_label_frames = 0.0;  // rendering and deriving the labels
+  double seconds_write_frames = 0.0;  // encoding PNGs and writing the files
 };
 
 LabelResult LabelScene(const std::filesystem::path& scene, const LabelOptions& options);

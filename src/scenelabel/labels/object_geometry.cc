@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 
+#include "scenelabel/recon/mesh_clean.h"
 #include "scenelabel/recon/scene_frames.h"
 #include "scenelabel/recon/tsdf_volume.h"
 #include "scenelabel/util/error.h"
@@ -225,6 +226,8 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
       for (size_t t = 0; t < keep.size(); ++t) keep[t] = keep[t] && !on[t];
     }
     fine[k] = m.SelectTriangles(keep);
+    if (options.simplify_error_m > 0 && fine[k].triangles.size() > 1000)
+      fine[k] = SimplifyMesh(fine[k], fine[k].triangles.size() / 4, options.simplify_error_m);
   });
   std::vector<char> keep(mesh->owner.size(), 1);
   std::vector<char> refined(num_boxes, 0);

@@ -50,6 +50,8 @@ struct RefineOptions {
   double truncation_voxels = 4.0;
   double margin_m = 0.03;         // the region fused is the box grown by this
   float min_weight = 3.0f;
+  // The fine mesh is decimated where that moves it by at most this (metres; 0 = keep it all).
+  double simplify_error_m = 0.0003;
   double max_depth = 3.0;
   int confidence_threshold = 2;
 };

@@ -75,9 +75,14 @@ void DrawLabels(const std::map<int, std::string>& names, PreviewFrame* f) {
     const cv::Scalar c = ClassColor(b.class_id);
     cv::rectangle(img, cv::Point(b.visible.x_min, b.visible.y_min), cv::Point(b.visible.x_max - 1, b.visible.y_max - 1), c, thick);
     const auto name = names.find(b.class_id);
-    const std::string text = (name != names.end() && !name->second.empty() ? name->second : "class " + std::to_string(b.class_id)) +
-                             " #" + std::to_string(b.instance) +
-                             (b.visible_fraction < 0.999 ? " " + std::to_string(static_cast<int>(100 * b.visible_fraction)) + "%" : "");
+    std::string text = name != names.end() && !name->second.empty() ? name->second : "class " + std::to_string(b.class_id);
+    text += " #";
+    text += std::to_string(b.instance);
+    if (b.visible_fraction < 0.999) {
+      text += ' ';
+      text += std::to_string(static_cast<int>(100 * b.visible_fraction));
+      text += '%';
+    }
     const double font = 0.5 * s;
     int base = 0;
     const cv::Size size = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, font, thick, &base);

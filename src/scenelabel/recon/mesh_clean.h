@@ -1,4 +1,5 @@
-// Mesh clean-up after marching cubes: small disconnected pieces (noise floaters) are removed.
+// Mesh clean-up after marching cubes: small disconnected pieces (noise floaters) are removed;
+// decimation for meshes finer than their use needs.
 #pragma once
 
 #include <cstddef>
@@ -16,5 +17,10 @@ struct MeshCleanStats {
 // Removes connected components (triangles sharing vertices) with fewer than `min_triangles`
 // triangles, and the vertices no triangle uses any more.
 MeshCleanStats RemoveSmallComponents(Mesh* mesh, size_t min_triangles);
+
+// Quadric edge-collapse decimation (Garland-Heckbert, Open3D's implementation) down to about
+// `target_triangles`, never moving the surface by more than about `max_error_m`. Normals are
+// recomputed; colours are kept per vertex.
+Mesh SimplifyMesh(const Mesh& mesh, size_t target_triangles, double max_error_m);
 
 }  // namespace scenelabel

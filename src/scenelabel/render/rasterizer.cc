@@ -15,8 +15,9 @@ constexpr int64_t kSub = 1 << kSubBits;
 constexpr int64_t kMaxCoord = int64_t{1} << 27;  // keeps edge products inside int64
 constexpr float kChunkSize = 0.25f;              // metres
 
-int64_t FloorDiv(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
-int64_t CeilDiv(int64_t a, int64_t b) { return -FloorDiv(-a, b); }
+// Floor and ceiling of a / 16 (arithmetic shifts floor negative values too).
+int64_t FloorSub(int64_t a) { return a >> kSubBits; }
+int64_t CeilSub(int64_t a) { return (a + kSub - 1) >> kSubBits; }
 
 struct ScreenVertex {
   int64_t x, y;  // subpixels
@@ -34,28 +35,40 @@ bool MakeInvDepthPlane(const Eigen::Vector3f& p0, const Eigen::Vector3f& p1,
   const Eigen::Vector3d n = (p1.cast<double>() - q0).cross(p2.cast<double>() - q0);
   const double d = n.dot(q0);
   if (!(std::abs(d) > 1e-18)) return false;  // seen edge-on
-  out->a = n.x() / camera.fx / d;
-  out->b = n.y() / camera.fy / d;
-  out->c = (n.z() - n.x() * camera.cx / camera.fx - n.y() * camera.cy / camera.fy) / d;
+  const double inv_d = 1.0 / d;
+  const double a = n.x() / camera.fx * inv_d, b = n.y() / camera.fy * inv_d;
+  out->a = a;
+  out->b = b;
+  out->c = n.z() * inv_d - a * camera.cx - b * camera.cy;
   return true;
 }
 
-// Fills one screen-space triangle.
-void FillTriangle(ScreenVertex a, ScreenVertex b, ScreenVertex c, const InvDepthPlane& plane,
-                  int32_t id, const PixelWindow& win, RasterImage* out) {
-  int64_t area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-  if (area == 0) return;
-  if (area < 0) {
-    std::swap(b, c);
-    area = -area;
+// The triangle in the camera frame, whose 1/z plane is computed only once a pixel is covered
+// (most triangles of a fine mesh cover none or few pixel centres).
+struct LazyPlane {
+  const Eigen::Vector3f* p[3];
+  const PinholeCamera* camera;
+  InvDepthPlane plane;
+  int state = 0;  // 0 = not computed, 1 = valid, -1 = degenerate
+  bool Get() {
+    if (state == 0) state = MakeInvDepthPlane(*p[0], *p[1], *p[2], *camera, &plane) ? 1 : -1;
+    return state > 0;
   }
+};
+
+void FillTriangle(ScreenVertex a, ScreenVertex b, ScreenVertex c, LazyPlane* lazy, int32_t id,
+                  const PixelWindow& win, RasterImage* out) {
+  // Pixel centres inside the bounds first: most small triangles stop here.
   const int64_t min_x = std::min({a.x, b.x, c.x}), max_x = std::max({a.x, b.x, c.x});
   const int64_t min_y = std::min({a.y, b.y, c.y}), max_y = std::max({a.y, b.y, c.y});
-  const int64_t col0 = std::max<int64_t>(CeilDiv(min_x, kSub), win.col0);
-  const int64_t col1 = std::min<int64_t>(FloorDiv(max_x, kSub) + 1, win.col1);
-  const int64_t row0 = std::max<int64_t>(CeilDiv(min_y, kSub), win.row0);
-  const int64_t row1 = std::min<int64_t>(FloorDiv(max_y, kSub) + 1, win.row1);
+  const int64_t col0 = std::max<int64_t>(CeilSub(min_x), win.col0);
+  const int64_t col1 = std::min<int64_t>(FloorSub(max_x) + 1, win.col1);
+  const int64_t row0 = std::max<int64_t>(CeilSub(min_y), win.row0);
+  const int64_t row1 = std::min<int64_t>(FloorSub(max_y) + 1, win.row1);
   if (col0 >= col1 || row0 >= row1) return;
+  const int64_t area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+  if (area == 0) return;
+  if (area < 0) std::swap(b, c);
 
   // Edge i is opposite vertex i; E_i(p) = cross(v_{i+2} - v_{i+1}, p - v_{i+1}) >= 0 inside.
   const ScreenVertex* v[3] = {&a, &b, &c};
@@ -74,21 +87,29 @@ void FillTriangle(ScreenVertex a, ScreenVertex b, ScreenVertex c, const InvDepth
     bias[i] = owns ? 0 : -1;
   }
   for (int64_t row = row0; row < row1; ++row) {
-    const double row_inv_z = plane.b * static_cast<double>(row) + plane.c;
     int64_t e0 = e_row[0], e1 = e_row[1], e2 = e_row[2];
+    bool started = false;
+    double iz = 0, step = 0;
     float* depth = out->inv_depth.data() + out->Index(static_cast<int>(row), 0);
     int32_t* tri = out->triangle.data() + out->Index(static_cast<int>(row), 0);
     for (int64_t col = col0; col < col1; ++col) {
       if ((e0 + bias[0]) >= 0 && (e1 + bias[1]) >= 0 && (e2 + bias[2]) >= 0) {
-        const float iz = static_cast<float>(plane.a * static_cast<double>(col) + row_inv_z);
-        if (iz > depth[col]) {
-          depth[col] = iz;
+        if (!started) {
+          if (!lazy->Get()) return;
+          const InvDepthPlane& plane = lazy->plane;
+          iz = plane.a * static_cast<double>(col) + plane.b * static_cast<double>(row) + plane.c;
+          step = plane.a;
+          started = true;
+        }
+        if (static_cast<float>(iz) > depth[col]) {
+          depth[col] = static_cast<float>(iz);
           tri[col] = id;
         }
       }
       e0 += step_x[0];
       e1 += step_x[1];
       e2 += step_x[2];
+      iz += step;
     }
     e_row[0] += step_y[0];
     e_row[1] += step_y[1];
@@ -127,13 +148,12 @@ void ClipAndFill(const Eigen::Vector3f (&p)[3], int32_t id, const Projector& pro
     }
   }
   if (count < 3) return;
-  InvDepthPlane plane;
-  if (!MakeInvDepthPlane(p[0], p[1], p[2], project.camera, &plane)) return;
+  LazyPlane plane{{&p[0], &p[1], &p[2]}, &project.camera, {}, 0};
   ScreenVertex s[4];
   for (int i = 0; i < count; ++i)
     if (!project(poly[i], &s[i])) return;
-  FillTriangle(s[0], s[1], s[2], plane, id, win, out);
-  if (count == 4) FillTriangle(s[0], s[2], s[3], plane, id, win, out);
+  FillTriangle(s[0], s[1], s[2], &plane, id, win, out);
+  if (count == 4) FillTriangle(s[0], s[2], s[3], &plane, id, win, out);
 }
 
 }  // namespace
@@ -146,6 +166,13 @@ void RasterImage::Reset(int w, int h) {
   triangle.resize(n);
   std::fill(inv_depth.begin(), inv_depth.end(), 0.0f);
   std::fill(triangle.begin(), triangle.end(), -1);
+}
+
+void RasterImage::Clear(const PixelWindow& window) {
+  for (int row = window.row0; row < window.row1; ++row) {
+    std::fill_n(inv_depth.begin() + static_cast<long>(Index(row, window.col0)), window.col1 - window.col0, 0.0f);
+    std::fill_n(triangle.begin() + static_cast<long>(Index(row, window.col0)), window.col1 - window.col0, -1);
+  }
 }
 
 Rasterizer::Rasterizer(const Mesh& mesh) {
@@ -189,50 +216,73 @@ Rasterizer::Rasterizer(const Mesh& mesh) {
   }
 }
 
+void Rasterizer::SetTriangleValues(const std::vector<int32_t>& values) {
+  SL_CHECK(values.size() == num_triangles_);
+  for (Chunk& chunk : chunks_)
+    for (int32_t& id : chunk.ids) id = values[id];
+}
+
 void Rasterizer::Render(const PinholeCamera& camera, const Rigid3d& world_from_camera,
                         RasterImage* out, const PixelWindow* window) const {
-  SL_CHECK(out->width == camera.width && out->height == camera.height);
   PixelWindow win{0, 0, camera.width, camera.height};
-  if (window) {
-    win.col0 = std::max(win.col0, window->col0);
-    win.row0 = std::max(win.row0, window->row0);
-    win.col1 = std::min(win.col1, window->col1);
-    win.row1 = std::min(win.row1, window->row1);
-    if (win.col0 >= win.col1 || win.row0 >= win.row1) return;
+  if (window) win = *window;
+  Render(camera, world_from_camera, out, std::vector<PixelWindow>{win});
+}
+
+void Rasterizer::Render(const PinholeCamera& camera, const Rigid3d& world_from_camera,
+                        RasterImage* out, const std::vector<PixelWindow>& windows) const {
+  SL_CHECK(out->width == camera.width && out->height == camera.height);
+  // Each window clipped to the image, with its frustum as half-spaces a . p >= 0 in the camera
+  // frame (plus z >= near).
+  struct Window {
+    PixelWindow pixels;
+    Eigen::Vector3f planes[4];
+  };
+  const float fx = static_cast<float>(camera.fx), fy = static_cast<float>(camera.fy);
+  const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
+  std::vector<Window> wins;
+  for (const PixelWindow& w : windows) {
+    Window win;
+    win.pixels = {std::max(0, w.col0), std::max(0, w.row0), std::min(camera.width, w.col1),
+                  std::min(camera.height, w.row1)};
+    if (win.pixels.col0 >= win.pixels.col1 || win.pixels.row0 >= win.pixels.row1) continue;
+    win.planes[0] = {fx, 0, cx - (win.pixels.col0 - 0.5f)};
+    win.planes[1] = {-fx, 0, (win.pixels.col1 - 0.5f) - cx};
+    win.planes[2] = {0, fy, cy - (win.pixels.row0 - 0.5f)};
+    win.planes[3] = {0, -fy, (win.pixels.row1 - 0.5f) - cy};
+    wins.push_back(win);
   }
+  if (wins.empty()) return;
   const Rigid3d camera_from_world = world_from_camera.Inverse();
   const Eigen::Matrix3f R = camera_from_world.rotation.toRotationMatrix().cast<float>();
   const Eigen::Vector3f T = camera_from_world.translation.cast<float>();
-  // Frustum of the window as half-spaces a . p >= 0 in the camera frame (plus z >= near).
-  const float fx = static_cast<float>(camera.fx), fy = static_cast<float>(camera.fy);
-  const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
-  const Eigen::Vector3f planes[4] = {
-      {fx, 0, cx - (win.col0 - 0.5f)},
-      {-fx, 0, (win.col1 - 0.5f) - cx},
-      {0, fy, cy - (win.row0 - 0.5f)},
-      {0, -fy, (win.row1 - 0.5f) - cy},
-  };
   const Projector project{camera};
   std::vector<Eigen::Vector3f> cam;
   std::vector<ScreenVertex> screen;
   std::vector<char> projected;
+  std::vector<const PixelWindow*> hit;
   for (const Chunk& chunk : chunks_) {
-    bool culled = false;
+    // The windows the chunk's bounds may reach; the vertices are transformed once for all.
     Eigen::Vector3f corners[8];
+    bool all_behind = true;
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3f w(c & 1 ? chunk.hi.x() : chunk.lo.x(), c & 2 ? chunk.hi.y() : chunk.lo.y(),
                               c & 4 ? chunk.hi.z() : chunk.lo.z());
       corners[c] = R * w + T;
+      all_behind = all_behind && corners[c].z() < kNearPlane;
     }
-    bool all_behind = true;
-    for (const auto& q : corners) all_behind = all_behind && q.z() < kNearPlane;
-    culled = all_behind;
-    for (int p = 0; p < 4 && !culled; ++p) {
-      bool all_out = true;
-      for (const auto& q : corners) all_out = all_out && planes[p].dot(q) < 0;
-      culled = all_out;
+    if (all_behind) continue;
+    hit.clear();
+    for (const Window& win : wins) {
+      bool culled = false;
+      for (int p = 0; p < 4 && !culled; ++p) {
+        bool all_out = true;
+        for (const auto& q : corners) all_out = all_out && win.planes[p].dot(q) < 0;
+        culled = all_out;
+      }
+      if (!culled) hit.push_back(&win.pixels);
     }
-    if (culled) continue;
+    if (hit.empty()) continue;
     const size_t n = chunk.vertices.size();
     cam.resize(n);
     screen.resize(n);
@@ -245,13 +295,13 @@ void Rasterizer::Render(const PinholeCamera& camera, const Rigid3d& world_from_c
       const Eigen::Vector3i& tri = chunk.triangles[t];
       const int32_t id = chunk.ids[t] + triangle_offset;
       if (projected[tri.x()] && projected[tri.y()] && projected[tri.z()]) {
-        InvDepthPlane plane;
-        if (!MakeInvDepthPlane(cam[tri.x()], cam[tri.y()], cam[tri.z()], camera, &plane)) continue;
-        FillTriangle(screen[tri.x()], screen[tri.y()], screen[tri.z()], plane, id, win, out);
+        LazyPlane plane{{&cam[tri.x()], &cam[tri.y()], &cam[tri.z()]}, &camera, {}, 0};
+        for (const PixelWindow* win : hit)
+          FillTriangle(screen[tri.x()], screen[tri.y()], screen[tri.z()], &plane, id, *win, out);
       } else {
         const Eigen::Vector3f p[3] = {cam[tri.x()], cam[tri.y()], cam[tri.z()]};
         if (p[0].z() < kNearPlane && p[1].z() < kNearPlane && p[2].z() < kNearPlane) continue;
-        ClipAndFill(p, id, project, win, out);
+        for (const PixelWindow* win : hit) ClipAndFill(p, id, project, *win, out);
       }
     }
   }

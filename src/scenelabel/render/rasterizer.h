@@ -19,20 +19,22 @@
 
 namespace scenelabel {
 
-struct RasterImage {
-  int width = 0, height = 0;
-  std::vector<float> inv_depth;   // 1 / z (camera frame) of the nearest surface; 0 = none
-  std::vector<int32_t> triangle;  // index into the mesh's triangles; -1 = none
-
-  // Sizes the image and clears it to "nothing".
-  void Reset(int width, int height);
-  size_t Index(int row, int col) const { return static_cast<size_t>(row) * width + col; }
-  float Depth(size_t index) const { return inv_depth[index] > 0 ? 1.0f / inv_depth[index] : 0.0f; }
-};
-
 // Pixel window [col0, col1) x [row0, row1).
 struct PixelWindow {
   int col0 = 0, row0 = 0, col1 = 0, row1 = 0;
+};
+
+struct RasterImage {
+  int width = 0, height = 0;
+  std::vector<float> inv_depth;   // 1 / z (camera frame) of the nearest surface; 0 = none
+  std::vector<int32_t> triangle;  // index into the mesh's triangles (or its value); -1 = none
+
+  // Sizes the image and clears it to "nothing".
+  void Reset(int width, int height);
+  // Clears only the pixels of `window` (a sized image; the rest keeps what it held).
+  void Clear(const PixelWindow& window);
+  size_t Index(int row, int col) const { return static_cast<size_t>(row) * width + col; }
+  float Depth(size_t index) const { return inv_depth[index] > 0 ? 1.0f / inv_depth[index] : 0.0f; }
 };
 
 class Rasterizer {
@@ -45,9 +47,16 @@ class Rasterizer {
   // pixels inside `window` are touched when it is given. Not parallel: run views in parallel.
   void Render(const PinholeCamera& camera, const Rigid3d& world_from_camera, RasterImage* out,
               const PixelWindow* window = nullptr) const;
+  // The same for several disjoint windows at once (vertices are transformed once for all).
+  void Render(const PinholeCamera& camera, const Rigid3d& world_from_camera, RasterImage* out,
+              const std::vector<PixelWindow>& windows) const;
 
   // Added to the triangle ids written by Render (to tell several rasterizers apart).
   int32_t triangle_offset = 0;
+
+  // Makes Render write values[t] instead of the triangle index t (e.g. an owner per triangle, so
+  // that callers need no per-pixel lookup). Values must be >= -1; -1 then reads as "none".
+  void SetTriangleValues(const std::vector<int32_t>& values);
 
   size_t num_triangles() const { return num_triangles_; }
 
