@@ -1,0 +1,253 @@
+#include "scenelabel/studio/box_tools.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <opencv2/imgproc.hpp>
+#include <queue>
+
+#include "scenelabel/render/ray_caster.h"
+#include "scenelabel/util/error.h"
+
+namespace scenelabel {
+
+struct ScenePicker::Impl {
+  RayCaster caster;
+};
+
+ScenePicker::ScenePicker(Mesh mesh) : impl_(std::make_unique<Impl>()), mesh_(std::move(mesh)) {
+  if (!mesh_.triangles.empty()) {
+    impl_->caster.AddMesh(mesh_);
+    impl_->caster.Commit();
+  }
+  vertex_offsets_.assign(mesh_.vertices.size() + 1, 0);
+  for (const Eigen::Vector3i& t : mesh_.triangles)
+    for (int c = 0; c < 3; ++c) ++vertex_offsets_[t[c] + 1];
+  for (size_t v = 0; v < mesh_.vertices.size(); ++v) vertex_offsets_[v + 1] += vertex_offsets_[v];
+  vertex_triangles_.resize(vertex_offsets_.back());
+  std::vector<int> fill(vertex_offsets_.begin(), vertex_offsets_.end() - 1);
+  for (size_t t = 0; t < mesh_.triangles.size(); ++t)
+    for (int c = 0; c < 3; ++c) vertex_triangles_[fill[mesh_.triangles[t][c]]++] = static_cast<int>(t);
+}
+
+ScenePicker::~ScenePicker() = default;
+
+std::optional<SurfaceHit> ScenePicker::Pick(const ViewRay& ray) const {
+  if (mesh_.triangles.empty()) return std::nullopt;
+  const RayHit hit = impl_->caster.Intersect(ray.origin.cast<float>(), ray.direction.cast<float>());
+  if (!hit.Valid()) return std::nullopt;
+  SurfaceHit out;
+  out.triangle = hit.triangle;
+  out.distance = hit.t;
+  out.point = ray.origin + ray.direction * hit.t;
+  const Eigen::Vector3i& t = mesh_.triangles[hit.triangle];
+  const Eigen::Vector3d a = mesh_.vertices[t.x()].cast<double>();
+  Eigen::Vector3d n = (mesh_.vertices[t.y()].cast<double>() - a).cross(mesh_.vertices[t.z()].cast<double>() - a);
+  if (n.norm() < 1e-15) n = -ray.direction;
+  n.normalize();
+  if (n.dot(ray.direction) > 0) n = -n;
+  out.normal = n;
+  return out;
+}
+
+void ScenePicker::Neighbours(int t, std::vector<int>* out) const {
+  out->clear();
+  for (int c = 0; c < 3; ++c) {
+    const int v = mesh_.triangles[t][c];
+    for (int i = vertex_offsets_[v]; i < vertex_offsets_[v + 1]; ++i)
+      if (vertex_triangles_[i] != t) out->push_back(vertex_triangles_[i]);
+  }
+}
+
+namespace {
+
+// A right-handed rotation with the given box y axis (up) and a horizontal x direction.
+Eigen::Quaterniond UprightRotation(const Eigen::Vector3d& up, const Eigen::Vector3d& x_hint) {
+  Eigen::Vector3d y = up.normalized();
+  Eigen::Vector3d x = x_hint - x_hint.dot(y) * y;
+  if (x.norm() < 1e-9) x = y.unitOrthogonal();
+  x.normalize();
+  const Eigen::Vector3d z = x.cross(y);
+  Eigen::Matrix3d r;
+  r.col(0) = x;
+  r.col(1) = y;
+  r.col(2) = z;
+  return Eigen::Quaterniond(r).normalized();
+}
+
+}  // namespace
+
+OrientedBox PlaceBoxOnSurface(const SurfaceHit& hit, const Eigen::Vector3d& up, bool gravity_aligned,
+                              const Eigen::Vector3d& size, const Eigen::Vector3d& view_direction) {
+  const Eigen::Vector3d box_up = gravity_aligned ? up.normalized() : hit.normal;
+  // Box +z towards the viewer: with x = up x towards, z = x cross up points back at them.
+  const Eigen::Vector3d towards_viewer = -view_direction;
+  const Eigen::Vector3d x_hint = box_up.cross(towards_viewer);
+  OrientedBox box;
+  box.rotation = UprightRotation(box_up, x_hint.norm() > 1e-9 ? x_hint : box_up.unitOrthogonal());
+  box.dimensions = size;
+  box.center = hit.point + box_up * (size.y() / 2);
+  return box;
+}
+
+std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit& hit,
+                                     const Eigen::Vector3d& up_in, const FitOptions& o) {
+  const Mesh& mesh = picker.mesh();
+  if (hit.triangle < 0 || hit.triangle >= static_cast<int>(mesh.triangles.size())) return std::nullopt;
+  const Eigen::Vector3d up = up_in.normalized();
+  const double hit_h = up.dot(hit.point);
+  auto horizontal = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d d = p - hit.point;
+    return (d - d.dot(up) * up).norm();
+  };
+  const double cos_support = std::cos(o.support_normal_deg * M_PI / 180.0);
+  // Per-vertex normals from the triangles when the mesh has none.
+  std::vector<Eigen::Vector3f> normals = mesh.normals;
+  if (!mesh.HasNormals()) {
+    Mesh copy = mesh;
+    copy.ComputeVertexNormals();
+    normals = copy.normals;
+  }
+
+  // 1. The support: the highest up-facing level below the hit holding many vertices nearby.
+  std::map<int, int> levels;  // 1 cm bins of height
+  int total = 0;
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
+    if (horizontal(p) > o.radius_m || normals[v].cast<double>().dot(up) < 0.95) continue;
+    const double h = up.dot(p);
+    if (h > hit_h + 0.01) continue;
+    ++levels[static_cast<int>(std::floor(h / 0.01))];
+    ++total;
+  }
+  FitResult result;
+  int best_count = 0;
+  for (const auto& [bin, count] : levels) best_count = std::max(best_count, count);
+  for (auto it = levels.rbegin(); it != levels.rend(); ++it) {
+    // Two neighbouring bins together, to be robust to a level on a bin edge.
+    const int count = it->second + (levels.count(it->first - 1) ? levels.at(it->first - 1) : 0);
+    if (count >= std::max(30, best_count / 5)) {
+      result.found_support = true;
+      // Mean height of the two bins' vertices.
+      double sum = 0;
+      int n = 0;
+      for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+        const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
+        const int b = static_cast<int>(std::floor(up.dot(p) / 0.01));
+        if ((b == it->first || b == it->first - 1) && horizontal(p) <= o.radius_m &&
+            normals[v].cast<double>().dot(up) >= 0.95) {
+          sum += up.dot(p);
+          ++n;
+        }
+      }
+      result.support_height = sum / std::max(1, n);
+      break;
+    }
+  }
+  auto is_support = [&](int t) {
+    if (!result.found_support) return false;
+    for (int c = 0; c < 3; ++c) {
+      const int v = mesh.triangles[t][c];
+      const double h = up.dot(mesh.vertices[v].cast<double>());
+      if (h < result.support_height - o.support_tolerance_m) return true;  // below the support
+      if (std::abs(h - result.support_height) > o.support_tolerance_m ||
+          normals[v].cast<double>().dot(up) < cos_support)
+        return false;
+    }
+    return true;
+  };
+  if (is_support(hit.triangle)) return std::nullopt;
+
+  // 2. Region growing.
+  std::vector<char> seen(mesh.triangles.size(), 0);
+  std::queue<int> queue;
+  queue.push(hit.triangle);
+  seen[hit.triangle] = 1;
+  std::vector<int> region, neighbours;
+  while (!queue.empty()) {
+    const int t = queue.front();
+    queue.pop();
+    region.push_back(t);
+    picker.Neighbours(t, &neighbours);
+    for (int n : neighbours) {
+      if (seen[n]) continue;
+      seen[n] = 1;
+      const Eigen::Vector3i& tri = mesh.triangles[n];
+      bool ok = !is_support(n);
+      for (int c = 0; c < 3 && ok; ++c) {
+        const Eigen::Vector3d p = mesh.vertices[tri[c]].cast<double>();
+        ok = horizontal(p) <= o.radius_m;
+        const Eigen::Vector3d q = mesh.vertices[tri[(c + 1) % 3]].cast<double>();
+        ok = ok && (p - q).norm() <= o.max_edge_m;
+      }
+      if (ok) queue.push(n);
+    }
+  }
+
+  // 3. The tight upright box: min-area rectangle in the ground plane, height from the support.
+  const Eigen::Vector3d gx = up.unitOrthogonal(), gz = gx.cross(up);
+  std::vector<cv::Point2f> ground;
+  double h_min = 1e18, h_max = -1e18;
+  for (int t : region) {
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::Vector3d p = mesh.vertices[mesh.triangles[t][c]].cast<double>();
+      ground.emplace_back(static_cast<float>(gx.dot(p)), static_cast<float>(gz.dot(p)));
+      h_min = std::min(h_min, up.dot(p));
+      h_max = std::max(h_max, up.dot(p));
+    }
+  }
+  if (ground.size() < 3) return std::nullopt;
+  const cv::RotatedRect rect = cv::minAreaRect(ground);
+  const double angle = rect.angle * M_PI / 180.0;
+  const Eigen::Vector3d axis_x = std::cos(angle) * gx + std::sin(angle) * gz;
+  const double bottom = result.found_support ? std::min(result.support_height, h_max) : h_min;
+  result.box.rotation = UprightRotation(up, axis_x);
+  result.box.dimensions = Eigen::Vector3d(std::max(0.005f, rect.size.width), std::max(0.005, h_max - bottom),
+                                          std::max(0.005f, rect.size.height));
+  result.box.center = rect.center.x * gx + rect.center.y * gz + up * ((bottom + h_max) / 2);
+  result.triangles = region.size();
+  return result;
+}
+
+double BoxIou3d(const OrientedBox& a, const OrientedBox& b) {
+  // Sample the bounds of both on a regular grid.
+  Eigen::AlignedBox3d bounds = a.WorldBounds();
+  bounds.extend(b.WorldBounds());
+  constexpr int kSteps = 80;
+  const Eigen::Vector3d step = bounds.sizes() / kSteps;
+  long long in_a = 0, in_b = 0, in_both = 0;
+  for (int i = 0; i < kSteps; ++i) {
+    for (int j = 0; j < kSteps; ++j) {
+      for (int k = 0; k < kSteps; ++k) {
+        const Eigen::Vector3d p = bounds.min() + step.cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5));
+        const bool x = a.Contains(p), y = b.Contains(p);
+        in_a += x;
+        in_b += y;
+        in_both += x && y;
+      }
+    }
+  }
+  const long long uni = in_a + in_b - in_both;
+  return uni > 0 ? double(in_both) / double(uni) : 0.0;
+}
+
+std::optional<double> RayBoxDistance(const ViewRay& ray, const OrientedBox& box) {
+  const Eigen::Quaterniond inv = box.rotation.conjugate();
+  const Eigen::Vector3d o = inv * (ray.origin - box.center), d = inv * ray.direction;
+  const Eigen::Vector3d half = box.dimensions / 2;
+  double t0 = -1e18, t1 = 1e18;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-12) {
+      if (std::abs(o[a]) > half[a]) return std::nullopt;
+      continue;
+    }
+    double ta = (-half[a] - o[a]) / d[a], tb = (half[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (t0 > t1 || t1 < 0) return std::nullopt;
+  return std::max(0.0, t0);
+}
+
+}  // namespace scenelabel

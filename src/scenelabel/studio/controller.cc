@@ -1,0 +1,191 @@
+#include "scenelabel/studio/controller.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace scenelabel {
+
+const char* ToolName(Tool tool) {
+  switch (tool) {
+    case Tool::kSelect: return "select (V)";
+    case Tool::kBox: return "box (B)";
+    case Tool::kKeypoint: return "keypoint (K)";
+    case Tool::kRectangle: return "rectangle (R)";
+  }
+  return "?";
+}
+
+StudioController::StudioController(AnnotationDocument* document, const ScenePicker* picker,
+                                   const Eigen::Vector3d& up, bool gravity_aligned)
+    : document_(document), picker_(picker), up_(up.normalized()), gravity_aligned_(gravity_aligned) {}
+
+void StudioController::SetTool(Tool tool) {
+  tool_ = tool;
+  rectangle_points_.clear();
+}
+
+std::string StudioController::SelectAt(const ViewRay& ray) {
+  const Annotations& a = document_->annotations();
+  Selection best;
+  double best_t = 1e18;
+  for (size_t i = 0; i < a.boxes.size(); ++i) {
+    const auto t = RayBoxDistance(ray, a.boxes[i].box);
+    if (t && *t < best_t) {
+      best_t = *t;
+      best = {ItemKind::kBox, static_cast<int>(i)};
+    }
+  }
+  for (size_t i = 0; i < a.keypoints.size(); ++i) {
+    const Eigen::Vector3d d = a.keypoints[i].position - ray.origin;
+    const double t = d.dot(ray.direction);
+    if (t > 0 && (d - t * ray.direction).norm() < 0.02 && t < best_t) {
+      best_t = t;
+      best = {ItemKind::kKeypoint, static_cast<int>(i)};
+    }
+  }
+  document_->Select(best);
+  if (best.kind == ItemKind::kNone) return "nothing selected";
+  return std::string(best.kind == ItemKind::kBox ? "box " : "keypoint ") + std::to_string(best.index) + " selected";
+}
+
+std::string StudioController::Click(const ViewRay& ray, bool shift) {
+  if (tool_ == Tool::kSelect) return SelectAt(ray);
+  const std::optional<SurfaceHit> hit = picker_->Pick(ray);
+  if (!hit) return "no surface under the cursor";
+  Annotations a = document_->annotations();
+  const int class_id = document_->current_class();
+  switch (tool_) {
+    case Tool::kBox: {
+      BoxAnnotation box;
+      box.class_id = class_id;
+      std::string what = "add box";
+      if (shift) {
+        const std::optional<FitResult> fit = FitBoxAtHit(*picker_, *hit, up_);
+        if (!fit) return "that is the supporting surface: click the object";
+        box.box = fit->box;
+        what = "add fitted box";
+      } else {
+        box.box = PlaceBoxOnSurface(*hit, up_, gravity_aligned_, document_->ClassSize(class_id), ray.direction);
+      }
+      a.boxes.push_back(box);
+      document_->Edit(what, a, {ItemKind::kBox, static_cast<int>(a.boxes.size()) - 1});
+      return what + " (" + document_->ClassName(class_id) + ")";
+    }
+    case Tool::kKeypoint: {
+      KeypointAnnotation k;
+      k.class_id = class_id;
+      k.position = hit->point;
+      a.keypoints.push_back(k);
+      document_->Edit("add keypoint", a, {ItemKind::kKeypoint, static_cast<int>(a.keypoints.size()) - 1});
+      return "add keypoint (" + document_->ClassName(class_id) + ")";
+    }
+    case Tool::kRectangle: {
+      rectangle_points_.push_back(*hit);
+      if (rectangle_points_.size() < 3) {
+        return rectangle_points_.size() == 1 ? "rectangle: click the other end of the first edge"
+                                             : "rectangle: click to set its extent";
+      }
+      // Edge p0 -> p1 gives the x axis, p2 the extent.
+      const Eigen::Vector3d p0 = rectangle_points_[0].point, p1 = rectangle_points_[1].point;
+      const Eigen::Vector3d p2 = rectangle_points_[2].point;
+      // The plane through the three clicks (the surface normal at p0 when they are collinear).
+      Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
+      n = n.norm() > 1e-6 ? n.normalized() : rectangle_points_[0].normal;
+      if (n.dot(ray.direction) > 0) n = -n;
+      Eigen::Vector3d x = p1 - p0;
+      x -= x.dot(n) * n;
+      rectangle_points_.clear();
+      if (x.norm() < 1e-3) return "rectangle: the first edge is too short";
+      const double width = x.norm();
+      x.normalize();
+      Eigen::Vector3d y = n.cross(x);
+      double height = (p2 - p0).dot(y);
+      if (height < 0) {
+        y = -y;
+        n = -n;
+        height = -height;
+      }
+      if (height < 1e-3) return "rectangle: the extent is too small";
+      RectangleAnnotation r;
+      r.class_id = class_id;
+      Eigen::Matrix3d m;
+      m.col(0) = x;
+      m.col(1) = y;
+      m.col(2) = x.cross(y);
+      r.rotation = Eigen::Quaterniond(m).normalized();
+      r.size = {width, height};
+      r.center = p0 + x * (width / 2) + y * (height / 2);
+      a.rectangles.push_back(r);
+      document_->Edit("add rectangle", a, {ItemKind::kRectangle, static_cast<int>(a.rectangles.size()) - 1});
+      return "add rectangle";
+    }
+    case Tool::kSelect:
+      break;
+  }
+  return "";
+}
+
+std::string StudioController::FitSelected(const ViewRay& ray_to_box) {
+  const Selection s = document_->selection();
+  if (s.kind != ItemKind::kBox) return "select a box first";
+  Annotations a = document_->annotations();
+  const OrientedBox old = a.boxes[s.index].box;
+  // Click point: the surface hit along the ray inside the box, else the box's centre ray.
+  std::optional<SurfaceHit> hit = picker_->Pick(ray_to_box);
+  if (!hit || !old.Contains(hit->point, 0.02)) {
+    ViewRay down;
+    down.origin = old.center + up_ * old.dimensions.maxCoeff();
+    down.direction = -up_;
+    hit = picker_->Pick(down);
+  }
+  if (!hit) return "no surface in the box";
+  const std::optional<FitResult> fit = FitBoxAtHit(*picker_, *hit, up_);
+  if (!fit) return "could not fit: the box holds only the supporting surface";
+  a.boxes[s.index].box = fit->box;
+  document_->Edit("fit box", a, s);
+  return "fitted box " + std::to_string(s.index);
+}
+
+std::string StudioController::DeleteSelected() {
+  const Selection s = document_->selection();
+  Annotations a = document_->annotations();
+  if (s.kind == ItemKind::kBox) a.boxes.erase(a.boxes.begin() + s.index);
+  else if (s.kind == ItemKind::kKeypoint) a.keypoints.erase(a.keypoints.begin() + s.index);
+  else if (s.kind == ItemKind::kRectangle) a.rectangles.erase(a.rectangles.begin() + s.index);
+  else return "nothing selected";
+  document_->Edit("delete", a, Selection());
+  return "deleted";
+}
+
+std::string StudioController::DuplicateSelected() {
+  const Selection s = document_->selection();
+  if (s.kind != ItemKind::kBox) return "select a box to duplicate";
+  Annotations a = document_->annotations();
+  BoxAnnotation copy = a.boxes[s.index];
+  // Offset sideways by the box's width so the copy is visible.
+  copy.box.center += copy.box.rotation * Eigen::Vector3d(copy.box.dimensions.x() * 1.2, 0, 0);
+  a.boxes.push_back(copy);
+  document_->Edit("duplicate box", a, {ItemKind::kBox, static_cast<int>(a.boxes.size()) - 1});
+  return "duplicated box " + std::to_string(s.index);
+}
+
+std::string StudioController::SetClassOfSelected(int class_id) {
+  document_->SetCurrentClass(class_id);
+  const Selection s = document_->selection();
+  Annotations a = document_->annotations();
+  if (s.kind == ItemKind::kBox) a.boxes[s.index].class_id = class_id;
+  else if (s.kind == ItemKind::kKeypoint) a.keypoints[s.index].class_id = class_id;
+  else if (s.kind == ItemKind::kRectangle) a.rectangles[s.index].class_id = class_id;
+  else return "class " + document_->ClassName(class_id) + " for new items";
+  document_->Edit("set class", a, s);
+  return "class " + document_->ClassName(class_id);
+}
+
+void StudioController::SetBox(int index, const OrientedBox& box, const std::string& what) {
+  Annotations a = document_->annotations();
+  if (index < 0 || index >= static_cast<int>(a.boxes.size())) return;
+  a.boxes[index].box = box;
+  document_->Edit(what, a, {ItemKind::kBox, index});
+}
+
+}  // namespace scenelabel

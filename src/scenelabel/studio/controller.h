@@ -1,0 +1,50 @@
+// What the studio's mouse and keys do, as edits of the document: the tools (V select, B box,
+// K keypoint, R rectangle), one-click fit (Shift+click with the box tool, or Fit on a selected
+// box), delete, duplicate, class changes, numeric edits. The window only turns events into these
+// calls; everything here is tested without OpenGL.
+#pragma once
+
+#include <string>
+
+#include "scenelabel/studio/box_tools.h"
+#include "scenelabel/studio/document.h"
+
+namespace scenelabel {
+
+enum class Tool { kSelect, kBox, kKeypoint, kRectangle };
+const char* ToolName(Tool tool);
+
+class StudioController {
+ public:
+  // `up`: the scene's up; `gravity_aligned`: boxes stand upright (phone captures).
+  StudioController(AnnotationDocument* document, const ScenePicker* picker, const Eigen::Vector3d& up,
+                   bool gravity_aligned);
+
+  Tool tool() const { return tool_; }
+  void SetTool(Tool tool);
+
+  // A left click along `ray` (shift held or not); returns a status line for the window.
+  std::string Click(const ViewRay& ray, bool shift);
+
+  // Box operations on the selection; they return a status line.
+  std::string FitSelected(const ViewRay& ray_to_box);
+  std::string DeleteSelected();
+  std::string DuplicateSelected();
+  std::string SetClassOfSelected(int class_id);
+  // Replaces box `index` (numeric fields, handles).
+  void SetBox(int index, const OrientedBox& box, const std::string& what);
+
+  // Points clicked so far by the rectangle tool (0, 1 or 2).
+  int pending_rectangle_points() const { return static_cast<int>(rectangle_points_.size()); }
+
+ private:
+  std::string SelectAt(const ViewRay& ray);
+  AnnotationDocument* document_;
+  const ScenePicker* picker_;
+  Eigen::Vector3d up_;
+  bool gravity_aligned_;
+  Tool tool_ = Tool::kBox;
+  std::vector<SurfaceHit> rectangle_points_;
+};
+
+}  // namespace scenelabel

@@ -1,0 +1,109 @@
+#include "scenelabel/studio/document.h"
+
+#include <system_error>
+
+#include "scenelabel/io/json_util.h"
+#include "scenelabel/labels/label_scene.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/fs.h"
+
+namespace scenelabel {
+namespace fs = std::filesystem;
+
+AnnotationDocument::AnnotationDocument(const fs::path& scene)
+    : scene_(scene), path_(scene / "annotations.json") {
+  if (fs::exists(path_)) annotations_ = ReadAnnotations(path_);
+  const fs::path metadata = FindMetadata(scene);
+  if (!metadata.empty()) metadata_ = ReadMetadata(metadata);
+  if (!metadata_.classes.empty()) current_class_ = metadata_.classes.front().class_id;
+}
+
+fs::path AnnotationDocument::AutosavePath() const { return scene_ / "annotations.autosave.json"; }
+
+void AnnotationDocument::Edit(const std::string& what, const Annotations& after, Selection selection) {
+  undo_.push_back({what, annotations_, selection_});
+  undo_generations_.push_back(generation_);
+  redo_.clear();
+  redo_generations_.clear();
+  annotations_ = after;
+  selection_ = selection;
+  generation_ = next_generation_++;
+}
+
+std::string AnnotationDocument::UndoName() const { return undo_.empty() ? "" : undo_.back().what; }
+std::string AnnotationDocument::RedoName() const { return redo_.empty() ? "" : redo_.back().what; }
+
+void AnnotationDocument::Undo() {
+  if (undo_.empty()) return;
+  Step step = std::move(undo_.back());
+  undo_.pop_back();
+  redo_.push_back({step.what, annotations_, selection_});
+  redo_generations_.push_back(generation_);
+  annotations_ = std::move(step.state);
+  selection_ = step.selection;
+  generation_ = undo_generations_.back();
+  undo_generations_.pop_back();
+}
+
+void AnnotationDocument::Redo() {
+  if (redo_.empty()) return;
+  Step step = std::move(redo_.back());
+  redo_.pop_back();
+  undo_.push_back({step.what, annotations_, selection_});
+  undo_generations_.push_back(generation_);
+  annotations_ = std::move(step.state);
+  selection_ = step.selection;
+  generation_ = redo_generations_.back();
+  redo_generations_.pop_back();
+}
+
+void AnnotationDocument::Select(Selection s) {
+  const int count = s.kind == ItemKind::kBox        ? static_cast<int>(annotations_.boxes.size())
+                    : s.kind == ItemKind::kKeypoint ? static_cast<int>(annotations_.keypoints.size())
+                    : s.kind == ItemKind::kRectangle ? static_cast<int>(annotations_.rectangles.size())
+                                                     : 0;
+  selection_ = (s.index >= 0 && s.index < count) ? s : Selection();
+}
+
+void AnnotationDocument::Save() {
+  WriteAnnotations(path_, annotations_);
+  saved_generation_ = generation_;
+  DiscardAutosave();
+}
+
+bool AnnotationDocument::MaybeAutosave(double now_s, double interval_s) {
+  if (!dirty() || generation_ == autosaved_generation_ || now_s - last_autosave_s_ < interval_s) return false;
+  WriteFileAtomic(AutosavePath(), AnnotationsToJson(annotations_).dump(2) + "\n");
+  last_autosave_s_ = now_s;
+  autosaved_generation_ = generation_;
+  return true;
+}
+
+bool AnnotationDocument::HasNewerAutosave() const {
+  std::error_code ec;
+  if (!fs::exists(AutosavePath(), ec)) return false;
+  if (!fs::exists(path_, ec)) return true;
+  return fs::last_write_time(AutosavePath(), ec) > fs::last_write_time(path_, ec);
+}
+
+void AnnotationDocument::RestoreAutosave() {
+  const Annotations restored = ReadAnnotations(AutosavePath());
+  Edit("restore autosave", restored, Selection());
+}
+
+void AnnotationDocument::DiscardAutosave() {
+  std::error_code ec;
+  fs::remove(AutosavePath(), ec);
+}
+
+Eigen::Vector3d AnnotationDocument::ClassSize(int class_id) const {
+  const ClassInfo* info = metadata_.Find(class_id);
+  return info ? info->size : Eigen::Vector3d(0.2, 0.2, 0.2);
+}
+
+std::string AnnotationDocument::ClassName(int class_id) const {
+  const ClassInfo* info = metadata_.Find(class_id);
+  return info && !info->name.empty() ? info->name : "class " + std::to_string(class_id);
+}
+
+}  // namespace scenelabel

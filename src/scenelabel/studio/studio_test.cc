@@ -1,0 +1,309 @@
+// The studio's logic without a window: document undo/redo and saving, the view camera's rays,
+// picking, box placement and one-click fitting on a synthetic scene, and the tools.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+#include "scenelabel/io/annotations.h"
+#include "scenelabel/recon/tsdf_volume.h"
+#include "scenelabel/render/ray_caster.h"
+#include "scenelabel/studio/box_tools.h"
+#include "scenelabel/studio/controller.h"
+#include "scenelabel/studio/document.h"
+#include "scenelabel/studio/view_camera.h"
+#include "scenelabel/synth/synth_scene.h"
+#include "scenelabel/util/fs.h"
+#include "scenelabel/util/text.h"
+
+namespace scenelabel {
+namespace {
+namespace fs = std::filesystem;
+
+struct TempScene {
+  fs::path dir;
+  TempScene() {
+    dir = fs::temp_directory_path() / ("scenelabel-studio-" + std::to_string(::getpid()) + "-" +
+                                       std::to_string(reinterpret_cast<uintptr_t>(this)));
+    fs::remove_all(dir);
+    CreateDirectories(dir / "scene");
+    DatasetMetadata m;
+    ClassInfo c;
+    c.class_id = 0;
+    c.name = "box";
+    c.size = {0.3, 0.2, 0.25};
+    m.classes.push_back(c);
+    c.class_id = 1;
+    c.name = "pole";
+    m.classes.push_back(c);
+    WriteMetadata(dir / "metadata.json", m);
+  }
+  ~TempScene() { fs::remove_all(dir); }
+};
+
+// The synth world (floor at y = 0, objects on it) fused like a real scan: exact depth from 36
+// views around it into a 1 cm TSDF, meshed; computed once. And its true boxes.
+Mesh WorldMesh(std::vector<OrientedBox>* boxes) {
+  static Mesh fused;
+  static std::vector<OrientedBox> truth;
+  if (fused.triangles.empty()) {
+    SynthWorldOptions o;
+    o.seed = 3;
+    const SynthWorld world = BuildSynthWorld(o);
+    RayCaster caster;
+    for (const SynthSurface& s : world.surfaces) caster.AddMesh(s.mesh);
+    caster.Commit();
+    PinholeCamera cam;
+    cam.width = 200;
+    cam.height = 150;
+    cam.fx = cam.fy = 150;
+    cam.cx = 99.5;
+    cam.cy = 74.5;
+    TsdfOptions t;
+    t.voxel_size = 0.01;
+    TsdfVolume volume(t);
+    for (int i = 0; i < 36; ++i) {
+      const double a = 2 * M_PI * i / 36, r = 1.6, h = (i % 2) ? 1.3 : 0.7;
+      const Eigen::Vector3d eye(r * std::cos(a), h, r * std::sin(a));
+      // OpenCV camera axes: z towards the scene centre, y down.
+      const Eigen::Vector3d z = (Eigen::Vector3d(0, 0.2, 0) - eye).normalized();
+      const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitY()).normalized() * -1.0;
+      const Eigen::Vector3d y = z.cross(x);
+      Eigen::Matrix3d R;
+      R.col(0) = x;
+      R.col(1) = y;
+      R.col(2) = z;
+      const Rigid3d pose(Eigen::Quaterniond(R), eye);
+      HitImage hits;
+      caster.Render(cam, pose, &hits);
+      cv::Mat depth(cam.height, cam.width, CV_32FC1);
+      for (int row = 0; row < cam.height; ++row)
+        for (int col = 0; col < cam.width; ++col) depth.at<float>(row, col) = hits.depth[hits.Index(row, col)];
+      volume.Integrate(depth, cam, cv::Mat(), PinholeCamera(), pose);
+    }
+    fused = volume.ExtractMesh(2.0f);
+    for (const SynthObject& obj : world.objects) truth.push_back(obj.true_box);
+  }
+  *boxes = truth;
+  return fused;
+}
+
+// A point of the fused floor away from the objects, and a downward ray onto it.
+ViewRay FloorRay(const ScenePicker& picker) {
+  for (int i = 0; i < 64; ++i) {
+    const double a = 2 * M_PI * i / 64;
+    ViewRay ray;
+    ray.origin = {1.0 * std::cos(a), 2.0, 1.0 * std::sin(a)};
+    ray.direction = {0, -1, 0};
+    const auto hit = picker.Pick(ray);
+    if (hit && std::abs(hit->point.y()) < 0.01 && hit->normal.y() > 0.95) return ray;
+  }
+  ADD_FAILURE() << "no floor found";
+  return {};
+}
+
+TEST(Document, EditsUndoRedoAndDirtyState) {
+  TempScene scene;
+  AnnotationDocument doc(scene.dir);
+  EXPECT_FALSE(doc.dirty());
+  EXPECT_EQ(doc.ClassName(1), "pole");
+  EXPECT_EQ(doc.ClassSize(0), Eigen::Vector3d(0.3, 0.2, 0.25));
+  Annotations a;
+  BoxAnnotation b;
+  b.box.dimensions = {1, 1, 1};
+  a.boxes.push_back(b);
+  doc.Edit("add box", a, {ItemKind::kBox, 0});
+  EXPECT_TRUE(doc.dirty());
+  EXPECT_EQ(doc.UndoName(), "add box");
+  doc.Undo();
+  EXPECT_TRUE(doc.annotations().boxes.empty());
+  EXPECT_FALSE(doc.dirty());  // back to the saved state
+  EXPECT_EQ(doc.selection().kind, ItemKind::kNone);
+  doc.Redo();
+  EXPECT_EQ(doc.annotations().boxes.size(), 1u);
+  EXPECT_EQ(doc.selection().kind, ItemKind::kBox);
+  EXPECT_TRUE(doc.dirty());
+  // Save: atomic, then a second save keeps the first as .bak; a new edit clears redo.
+  doc.Save();
+  EXPECT_FALSE(doc.dirty());
+  ASSERT_TRUE(fs::exists(scene.dir / "annotations.json"));
+  a.boxes.push_back(b);
+  doc.Edit("add box", a, {ItemKind::kBox, 1});
+  EXPECT_FALSE(doc.CanRedo());
+  doc.Save();
+  EXPECT_EQ(ReadAnnotations(scene.dir / "annotations.json.bak").boxes.size(), 1u);
+  EXPECT_EQ(ReadAnnotations(scene.dir / "annotations.json").boxes.size(), 2u);
+  // Reopening reads what was saved.
+  AnnotationDocument again(scene.dir);
+  EXPECT_EQ(again.annotations().boxes.size(), 2u);
+}
+
+TEST(Document, AutosaveAndRestore) {
+  TempScene scene;
+  {
+    AnnotationDocument doc(scene.dir);
+    Annotations a;
+    KeypointAnnotation k;
+    k.position = {1, 2, 3};
+    a.keypoints.push_back(k);
+    doc.Edit("add keypoint", a, {});
+    EXPECT_TRUE(doc.MaybeAutosave(100.0, 30.0));
+    EXPECT_FALSE(doc.MaybeAutosave(110.0, 30.0));  // nothing new, and too soon
+    ASSERT_TRUE(fs::exists(doc.AutosavePath()));
+    // The "crash": the document goes away unsaved.
+  }
+  AnnotationDocument doc(scene.dir);
+  EXPECT_TRUE(doc.annotations().keypoints.empty());
+  ASSERT_TRUE(doc.HasNewerAutosave());
+  doc.RestoreAutosave();
+  ASSERT_EQ(doc.annotations().keypoints.size(), 1u);
+  EXPECT_TRUE(doc.dirty());
+  doc.Save();
+  EXPECT_FALSE(fs::exists(doc.AutosavePath()));
+  EXPECT_FALSE(doc.HasNewerAutosave());
+}
+
+TEST(ViewCamera, PixelRayHitsWhatItProjectsTo) {
+  ViewCamera cam;
+  cam.width = 800;
+  cam.height = 600;
+  cam.target = {0.5, 0.2, -0.3};
+  for (bool ortho : {false, true}) {
+    cam.orthographic = ortho;
+    const Eigen::Vector3d p(0.7, 0.4, -0.1);
+    Eigen::Vector2d px;
+    ASSERT_TRUE(cam.ProjectToWindow(p, &px));
+    const ViewRay ray = cam.PixelRay(px.x(), px.y());
+    const Eigen::Vector3d d = p - ray.origin;
+    EXPECT_LT((d - d.dot(ray.direction) * ray.direction).norm(), 1e-4) << ortho;
+  }
+  // The window centre looks at the target; orbit keeps the distance; fit frames a box.
+  cam.orthographic = false;
+  const ViewRay centre = cam.PixelRay(400, 300);
+  EXPECT_LT((centre.direction - cam.Forward()).norm(), 1e-9);
+  cam.Orbit(100, 30);
+  EXPECT_NEAR((cam.Eye() - cam.target).norm(), cam.distance, 1e-9);
+  cam.FitTo(Eigen::AlignedBox3d(Eigen::Vector3d(-1, 0, -1), Eigen::Vector3d(1, 2, 1)));
+  EXPECT_LT((cam.target - Eigen::Vector3d(0, 1, 0)).norm(), 1e-12);
+  cam.SetStandardView(StandardView::kTop);
+  EXPECT_TRUE(cam.orthographic);
+  EXPECT_LT(cam.Forward().dot(Eigen::Vector3d::UnitY()), -0.999);
+}
+
+TEST(BoxTools, PlacedBoxStandsOnTheClickedSurface) {
+  std::vector<OrientedBox> truth;
+  ScenePicker picker(WorldMesh(&truth));
+  // Straight down onto the floor away from the objects.
+  const auto hit = picker.Pick(FloorRay(picker));
+  ASSERT_TRUE(hit);
+  EXPECT_NEAR(hit->point.y(), 0.0, 0.005);
+  EXPECT_GT(hit->normal.y(), 0.95);
+  const OrientedBox box = PlaceBoxOnSurface(*hit, Eigen::Vector3d::UnitY(), true, {0.3, 0.2, 0.25},
+                                            Eigen::Vector3d(0, -0.7, -0.7).normalized());
+  EXPECT_NEAR(box.center.y(), hit->point.y() + 0.1, 1e-9);  // bottom on the floor
+  EXPECT_LT((box.rotation * Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitY()).norm(), 1e-9);
+  EXPECT_GT((box.rotation * Eigen::Vector3d::UnitZ()).z(), 0.99);  // faces the viewer (+z)
+  EXPECT_NEAR(box.rotation.toRotationMatrix().determinant(), 1.0, 1e-9);
+}
+
+TEST(BoxTools, OneClickFitMatchesTheTrueBoxes) {
+  std::vector<OrientedBox> truth;
+  ScenePicker picker(WorldMesh(&truth));
+  for (size_t k = 0; k < truth.size(); ++k) {
+    // A click from above and to the side at the object's top centre.
+    const OrientedBox& t = truth[k];
+    const Eigen::Vector3d aim = t.center + Eigen::Vector3d(0, 0.3 * t.dimensions.y(), 0);
+    ViewRay ray;
+    ray.origin = aim + Eigen::Vector3d(1.2, 1.0, 0.8);
+    ray.direction = (aim - ray.origin).normalized();
+    const auto hit = picker.Pick(ray);
+    ASSERT_TRUE(hit) << k;
+    const auto fit = FitBoxAtHit(picker, *hit, Eigen::Vector3d::UnitY());
+    ASSERT_TRUE(fit) << k;
+    EXPECT_TRUE(fit->found_support);
+    EXPECT_NEAR(fit->support_height, 0.0, 0.005);
+    const double iou = BoxIou3d(fit->box, t);
+    std::printf("object %zu: fitted 3D IoU %.3f\n", k, iou);
+    // Objects 0..4 are a box, a bottle, a pole, a pouf and a stool: boxy and rounded ones fit
+    // tightly; thin ones lose a centimetre to the 1 cm fusion on each side.
+    EXPECT_GT(iou, k == 0 || k == 3 ? 0.7 : 0.4) << "object " << k;
+  }
+  // Clicking the floor itself fits nothing.
+  EXPECT_FALSE(FitBoxAtHit(picker, *picker.Pick(FloorRay(picker)), Eigen::Vector3d::UnitY()));
+}
+
+TEST(BoxTools, IouAndRayBox) {
+  OrientedBox a;
+  a.dimensions = {1, 1, 1};
+  OrientedBox b = a;
+  b.center = {0.5, 0, 0};
+  EXPECT_NEAR(BoxIou3d(a, a), 1.0, 1e-9);
+  EXPECT_NEAR(BoxIou3d(a, b), 0.5 / 1.5, 0.02);
+  ViewRay ray;
+  ray.origin = {-3, 0, 0};
+  ray.direction = {1, 0, 0};
+  EXPECT_NEAR(*RayBoxDistance(ray, a), 2.5, 1e-12);
+  ray.origin = {-3, 2, 0};
+  EXPECT_FALSE(RayBoxDistance(ray, a));
+}
+
+TEST(Controller, ToolsMakeUndoableEdits) {
+  TempScene scene;
+  std::vector<OrientedBox> truth;
+  ScenePicker picker(WorldMesh(&truth));
+  AnnotationDocument doc(scene.dir);
+  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+  auto ray_to = [](const Eigen::Vector3d& p) {
+    ViewRay r;
+    r.origin = p + Eigen::Vector3d(0.8, 1.2, 0.6);
+    r.direction = (p - r.origin).normalized();
+    return r;
+  };
+  // B: a click on the floor places a box of the current class's size standing there.
+  c.SetTool(Tool::kBox);
+  const Eigen::Vector3d floor = picker.Pick(FloorRay(picker))->point;
+  c.Click(ray_to(floor), false);
+  ASSERT_EQ(doc.annotations().boxes.size(), 1u);
+  EXPECT_NEAR(doc.annotations().boxes[0].box.center.y(), 0.1, 0.01);
+  // Shift+click on an object fits a tight box.
+  const OrientedBox& t = truth[0];
+  c.Click(ray_to(t.center + Eigen::Vector3d(0, 0.3 * t.dimensions.y(), 0)), true);
+  ASSERT_EQ(doc.annotations().boxes.size(), 2u);
+  EXPECT_GT(BoxIou3d(doc.annotations().boxes[1].box, t), 0.7);
+  // Class, duplicate, delete, undo.
+  EXPECT_EQ(doc.selection(), (Selection{ItemKind::kBox, 1}));
+  c.SetClassOfSelected(1);
+  EXPECT_EQ(doc.annotations().boxes[1].class_id, 1);
+  c.DuplicateSelected();
+  EXPECT_EQ(doc.annotations().boxes.size(), 3u);
+  c.DeleteSelected();
+  EXPECT_EQ(doc.annotations().boxes.size(), 2u);
+  doc.Undo();
+  EXPECT_EQ(doc.annotations().boxes.size(), 3u);
+  // V: clicking a box selects it.
+  c.SetTool(Tool::kSelect);
+  c.Click(ray_to(doc.annotations().boxes[0].box.center), false);
+  EXPECT_EQ(doc.selection(), (Selection{ItemKind::kBox, 0}));
+  // K and R.
+  c.SetTool(Tool::kKeypoint);
+  c.Click(ray_to(floor), false);
+  EXPECT_EQ(doc.annotations().keypoints.size(), 1u);
+  c.SetTool(Tool::kRectangle);
+  const Eigen::Vector3d along = Eigen::Vector3d(-floor.z(), 0, floor.x()).normalized();
+  const Eigen::Vector3d inward = -Eigen::Vector3d(floor.x(), 0, floor.z()).normalized();
+  c.Click(ray_to(floor), false);
+  c.Click(ray_to(floor + 0.4 * along), false);
+  EXPECT_EQ(c.pending_rectangle_points(), 2);
+  c.Click(ray_to(floor + 0.2 * along + 0.3 * inward), false);
+  ASSERT_EQ(doc.annotations().rectangles.size(), 1u);
+  const RectangleAnnotation& r = doc.annotations().rectangles[0];
+  EXPECT_NEAR(r.size.x(), 0.4, 0.02);
+  EXPECT_NEAR(r.size.y(), 0.3, 0.02);
+  EXPECT_GT(std::abs((r.rotation * Eigen::Vector3d::UnitZ()).y()), 0.99);  // on the floor
+}
+
+}  // namespace
+}  // namespace scenelabel
