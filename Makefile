@@ -5,8 +5,10 @@ JOBS ?= $(shell nproc)
 DEMO ?= demo-out
 SCENELABEL = $(BUILD)/bin/scenelabel
 # Long accuracy runs (hundreds of frames through integrate) that `make test` covers; under the
-# sanitizers they would take tens of minutes. Everything else runs in both suites.
-SANITIZE_SKIP = ^(IntegrateAccuracyE2E|RealRecon)\.
+# sanitizers they would take tens of minutes. StudioE2E drives a real window through Mesa's
+# llvmpipe, which the sanitizers do not instrument; the studio's logic (studio_test) runs in both.
+# Everything else runs in both suites.
+SANITIZE_SKIP = ^(IntegrateAccuracyE2E|RealRecon|StudioE2E)\.
 
 .PHONY: all deps build test demo bench format lint sanitize-test clean
 

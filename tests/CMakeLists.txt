@@ -12,3 +12,4 @@ scenelabel_test(integrate_e2e_test SOURCES e2e/integrate_e2e_test.cc
   DEPS scenelabel_recon opencv_imgcodecs)
 scenelabel_test(real_recon_e2e_test SOURCES e2e/real_recon_e2e_test.cc DEPS scenelabel_recon)
 scenelabel_test(label_e2e_test SOURCES e2e/label_e2e_test.cc DEPS scenelabel_io opencv_imgcodecs opencv_imgproc)
+scenelabel_test(studio_e2e_test SOURCES e2e/studio_e2e_test.cc DEPS scenelabel_io opencv_imgcodecs)

@@ -77,16 +77,7 @@ class LabelE2E : public ::testing::Test {
   static fs::path Scene() {
     if (!dir_) {
       dir_ = new TempDir();
-      const fs::path d = dir_->path();
-      for (const auto& args : std::vector<std::vector<std::string>>{
-               {"synth", (d / "cap").string(), "--seed", "4", "--frames", "60", "--width", "320",
-                "--height", "240", "-q"},
-               {"import", (d / "cap").string(), "--out", (d / "ds").string(), "-q"},
-               {"integrate", (d / "ds").string(), "-q"},
-               {"label", (d / "ds").string(), "-q"}}) {
-        const CliResult r = RunCli(args);
-        setup_error_ += r.exit_code == 0 ? "" : r.err;
-      }
+      setup_error_ = testing::MakeSynthScene(dir_->path(), 4, 60, {{"label", "-q"}});
     }
     EXPECT_TRUE(setup_error_.empty()) << setup_error_;
     return dir_->path() / "ds" / "cap";

@@ -51,7 +51,7 @@ fs::path SharedRealDataDir() {
 }
 
 namespace {
-std::string Quote(const std::string& arg) {
+std::string QuoteArg(const std::string& arg) {
   std::string out = "'";
   for (char c : arg) {
     if (c == '\'')
@@ -69,10 +69,21 @@ std::string Slurp(const fs::path& path) {
 }
 }  // namespace
 
-CliResult RunCli(const std::vector<std::string>& args) {
+std::string CliBinary() {
   const char* bin = std::getenv("SCENELABEL_BIN");
-  std::string command = Quote(bin != nullptr ? bin : SCENELABEL_DEFAULT_BIN);
+  return bin != nullptr ? bin : SCENELABEL_DEFAULT_BIN;
+}
+
+std::string Quote(const std::string& argument) { return QuoteArg(argument); }
+
+CliResult RunCli(const std::vector<std::string>& args) {
+  std::string command = Quote(CliBinary());
   for (const std::string& a : args) command += " " + Quote(a);
+  return RunShell(command);
+}
+
+CliResult RunShell(const std::string& shell_command) {
+  std::string command = shell_command;
   TempDir capture;
   command += " >" + Quote((capture / "out").string()) + " 2>" + Quote((capture / "err").string()) +
              " </dev/null";
@@ -82,6 +93,25 @@ CliResult RunCli(const std::vector<std::string>& args) {
   result.out = Slurp(capture / "out");
   result.err = Slurp(capture / "err");
   return result;
+}
+
+std::string MakeSynthScene(const fs::path& dir, int seed, int frames,
+                           const std::vector<std::vector<std::string>>& extra) {
+  std::vector<std::vector<std::string>> runs = {
+      {"synth", (dir / "cap").string(), "--seed", std::to_string(seed), "--frames", std::to_string(frames),
+       "--width", "320", "--height", "240", "-q"},
+      {"import", (dir / "cap").string(), "--out", (dir / "ds").string(), "-q"},
+      {"integrate", (dir / "ds").string(), "-q"}};
+  for (std::vector<std::string> args : extra) {
+    args.push_back((dir / "ds").string());
+    runs.push_back(args);
+  }
+  std::string errors;
+  for (const auto& args : runs) {
+    const CliResult r = RunCli(args);
+    if (r.exit_code != 0) errors += r.err;
+  }
+  return errors;
 }
 
 void WriteText(const fs::path& path, const std::string& text) {

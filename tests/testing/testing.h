@@ -37,10 +37,21 @@ struct CliResult {
 };
 // Runs build/bin/scenelabel with the arguments (each shell-quoted).
 CliResult RunCli(const std::vector<std::string>& args);
+// The scenelabel binary the tests run (SCENELABEL_BIN, else the one CMake built).
+std::string CliBinary();
+// Runs a command line through the shell (arguments already quoted; see Quote).
+CliResult RunShell(const std::string& command);
+std::string Quote(const std::string& argument);
 
 // Expects a bad-input failure: exit status 2 and a last stderr line "scenelabel: error: ..."
 // that names `file` and contains `fragment`.
 void ExpectInputError(const CliResult& result, const std::string& file, const std::string& fragment);
+
+// `synth` a small capture (320x240 colour, default depth) into <dir>/cap, import it into <dir>/ds
+// and integrate it; `extra` commands run after, each with <dir>/ds appended. Returns the stderr
+// of the runs that failed (empty when all succeeded); the scene is <dir>/ds/cap.
+std::string MakeSynthScene(const std::filesystem::path& dir, int seed, int frames,
+                           const std::vector<std::vector<std::string>>& extra = {});
 
 // Writes text to a file (creating parent folders).
 void WriteText(const std::filesystem::path& path, const std::string& text);

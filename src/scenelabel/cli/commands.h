@@ -17,6 +17,7 @@ void AddEvalCommand(CLI::App& app);
 void AddLabelCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);
 void AddPreviewCommand(CLI::App& app);
+void AddStudioCommand(CLI::App& app);
 
 // A scene folder itself (it has frames.csv), or the scene folders of a dataset, sorted; throws
 // InputError naming the path otherwise.

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   scenelabel::cli::AddLabelCommand(app);
   scenelabel::cli::AddExportCommand(app);
   scenelabel::cli::AddPreviewCommand(app);
+  scenelabel::cli::AddStudioCommand(app);
   scenelabel::cli::AddEvalCommand(app);
   try {
     app.parse(argc, argv);

@@ -1,0 +1,698 @@
+#include "scenelabel/studio/app/studio_app.h"
+
+#define GL_GLEXT_PROTOTYPES
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+#include <imgui_impl_glfw.h>
+#include <imgui_impl_opengl3.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+
+#include "scenelabel/io/camera_intrinsics.h"
+#include "scenelabel/io/image_io.h"
+#include "scenelabel/io/ply_io.h"
+#include "scenelabel/io/poses.h"
+#include "scenelabel/io/scene_layout.h"
+#include "scenelabel/labels/frame_labeler.h"
+#include "scenelabel/labels/object_geometry.h"
+#include "scenelabel/labels/preview.h"
+#include "scenelabel/studio/controller.h"
+#include "scenelabel/util/error.h"
+#include "scenelabel/util/log.h"
+#include "scenelabel/util/text.h"
+
+namespace scenelabel {
+namespace fs = std::filesystem;
+namespace {
+
+GLuint CompileProgram(const char* vertex, const char* fragment) {
+  auto stage = [](GLenum type, const char* source) {
+    const GLuint s = glCreateShader(type);
+    glShaderSource(s, 1, &source, nullptr);
+    glCompileShader(s);
+    GLint ok = 0;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+      char log[1024];
+      glGetShaderInfoLog(s, sizeof(log), nullptr, log);
+      throw InternalError(std::string("shader: ") + log);
+    }
+    return s;
+  };
+  const GLuint p = glCreateProgram();
+  glAttachShader(p, stage(GL_VERTEX_SHADER, vertex));
+  glAttachShader(p, stage(GL_FRAGMENT_SHADER, fragment));
+  glLinkProgram(p);
+  return p;
+}
+
+constexpr const char* kMeshVertex = R"(#version 330 core
+layout(location = 0) in vec3 position;
+layout(location = 1) in vec3 normal;
+layout(location = 2) in vec3 color;
+uniform mat4 mvp;
+uniform vec3 eye;
+uniform float point_size;
+out vec3 v_color;
+void main() {
+  gl_Position = mvp * vec4(position, 1.0);
+  gl_PointSize = point_size;
+  float light = abs(dot(normalize(normal), normalize(eye - position)));
+  v_color = color * (0.35 + 0.65 * light);
+})";
+constexpr const char* kMeshFragment = R"(#version 330 core
+in vec3 v_color;
+out vec4 out_color;
+void main() { out_color = vec4(v_color, 1.0); })";
+constexpr const char* kLineVertex = R"(#version 330 core
+layout(location = 0) in vec3 position;
+layout(location = 1) in vec3 color;
+uniform mat4 mvp;
+out vec3 v_color;
+void main() { gl_Position = mvp * vec4(position, 1.0); gl_PointSize = 8.0; v_color = color; })";
+
+struct LineBatch {
+  std::vector<float> data;  // x y z r g b per vertex
+  void Add(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3f& c) {
+    for (const Eigen::Vector3d& p : {a, b}) data.insert(data.end(), {float(p.x()), float(p.y()), float(p.z()), c.x(), c.y(), c.z()});
+  }
+};
+
+Eigen::Vector3f ClassRgb(int class_id) {
+  const cv::Scalar bgr = ClassColor(class_id);
+  return Eigen::Vector3f(float(bgr[2] / 255), float(bgr[1] / 255), float(bgr[0] / 255));
+}
+
+class StudioWindow {
+ public:
+  StudioWindow(const fs::path& scene, const StudioOptions& options) : scene_(scene), options_(options), layout_(scene) {
+    if (!fs::exists(layout_.IntegratedMesh()))
+      throw InputError(layout_.IntegratedMesh().string(), "", "expected an integrated scene: run `scenelabel integrate` first");
+    Mesh mesh = ReadMesh(layout_.IntegratedMesh());
+    if (!mesh.HasNormals()) mesh.ComputeVertexNormals();
+    if (!mesh.HasColors()) mesh.colors.assign(mesh.vertices.size(), Eigen::Vector3f(0.7f, 0.7f, 0.7f));
+    document_ = std::make_unique<AnnotationDocument>(scene);
+    const fs::path capture = layout_.CaptureInfo();
+    gravity_aligned_ = fs::exists(capture) && ReadCaptureInfo(capture).gravity_aligned;
+    up_ = gravity_aligned_ ? Eigen::Vector3d(0, 1, 0) : Eigen::Vector3d(0, -1, 0);
+    if (fs::exists(layout_.TrajectoryLog())) poses_ = ReadTrajectoryLog(layout_.TrajectoryLog());
+    if (fs::exists(layout_.FramesCsv())) records_ = ReadFramesCsv(layout_.FramesCsv());
+    if (fs::exists(layout_.Intrinsics())) intrinsics_ = ReadCameraIntrinsics(layout_.Intrinsics());
+    bounds_.setEmpty();
+    for (const Eigen::Vector3f& v : mesh.vertices) bounds_.extend(v.cast<double>());
+    mesh_vertices_ = mesh.vertices.size();
+    mesh_triangles_ = mesh.triangles.size();
+    scene_mesh_ = mesh;
+    picker_ = std::make_unique<ScenePicker>(std::move(mesh));
+    controller_ = std::make_unique<StudioController>(document_.get(), picker_.get(), up_, gravity_aligned_);
+    camera_.SetUp(up_);
+    camera_.FitTo(bounds_);
+    if (options.look_at) {
+      camera_.target = *options.look_at;
+      if (options.distance > 0) camera_.distance = options.distance;
+    }
+    restore_prompt_ = document_->HasNewerAutosave();
+  }
+
+  int Run() {
+    glfwSetErrorCallback([](int, const char* message) { LogWarning(std::string("GLFW: ") + message); });
+    if (!glfwInit()) throw InputError("DISPLAY", "", "cannot open a window (is there a display? try xvfb-run)");
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+    glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GL_TRUE);
+    window_ = glfwCreateWindow(options_.width, options_.height, "scenelabel studio", nullptr, nullptr);
+    if (!window_) {
+      glfwTerminate();
+      throw InputError("DISPLAY", "", "cannot create an OpenGL 3.3 core window");
+    }
+    glfwMakeContextCurrent(window_);
+    glfwSwapInterval(options_.report_frames > 0 ? 0 : 1);
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;
+    ImGui::StyleColorsDark();
+    ImGui_ImplGlfw_InitForOpenGL(window_, true);
+    ImGui_ImplOpenGL3_Init("#version 330 core");
+    // Our callbacks replace the backend's and call them first. ImGui 1.86 keeps only the current
+    // state of keys and buttons, so a press and release within one frame (fast typing, xdotool)
+    // would be lost: we queue the events ourselves.
+    glfwSetWindowUserPointer(window_, this);
+    glfwSetKeyCallback(window_, [](GLFWwindow* w, int key, int scancode, int action, int mods) {
+      ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
+      if (action != GLFW_RELEASE) static_cast<StudioWindow*>(glfwGetWindowUserPointer(w))->events_.push_back({0, key, mods, 0, 0});
+    });
+    glfwSetMouseButtonCallback(window_, [](GLFWwindow* w, int button, int action, int mods) {
+      ImGui_ImplGlfw_MouseButtonCallback(w, button, action, mods);
+      double x = 0, y = 0;
+      glfwGetCursorPos(w, &x, &y);
+      static_cast<StudioWindow*>(glfwGetWindowUserPointer(w))->events_.push_back({action == GLFW_PRESS ? 1 : 2, button, mods, x, y});
+    });
+    glfwSetScrollCallback(window_, [](GLFWwindow* w, double dx, double dy) {
+      ImGui_ImplGlfw_ScrollCallback(w, dx, dy);
+      auto* self = static_cast<StudioWindow*>(glfwGetWindowUserPointer(w));
+      if (!ImGui::GetIO().WantCaptureMouse) self->camera_.Zoom(dy);
+    });
+    Upload();
+    int frame = 0;
+    auto last = std::chrono::steady_clock::now();
+    double frame_ms_sum = 0;
+    int frame_ms_count = 0;
+    while (!quit_) {
+      glfwPollEvents();
+      if (glfwWindowShouldClose(window_)) {
+        glfwSetWindowShouldClose(window_, GLFW_FALSE);
+        RequestQuit();
+      }
+      DrawFrame();
+      glfwSwapBuffers(window_);
+      ++frame;
+      const auto now = std::chrono::steady_clock::now();
+      const double ms = std::chrono::duration<double, std::milli>(now - last).count();
+      last = now;
+      if (options_.report_frames > 0 && frame > 5) {
+        frame_ms_sum += ms;
+        if (++frame_ms_count == options_.report_frames) {
+          std::fprintf(stderr, "studio: %zu triangles, %.1f ms per frame over %d frames\n", mesh_triangles_,
+                       frame_ms_sum / frame_ms_count, frame_ms_count);
+          quit_ = true;
+        }
+      }
+      if (!options_.screenshot.empty() && frame >= options_.screenshot_frames) {
+        SaveScreenshot(options_.screenshot);
+        quit_ = true;
+      }
+      try {
+        document_->MaybeAutosave(glfwGetTime());
+      } catch (const InputError& e) {
+        error_ = e.what();
+      }
+    }
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    glfwDestroyWindow(window_);
+    glfwTerminate();
+    return 0;
+  }
+
+ private:
+  void Upload() {
+    mesh_program_ = CompileProgram(kMeshVertex, kMeshFragment);
+    line_program_ = CompileProgram(kLineVertex, kMeshFragment);
+    std::vector<float> v;
+    v.reserve(scene_mesh_.vertices.size() * 9);
+    for (size_t i = 0; i < scene_mesh_.vertices.size(); ++i) {
+      const auto& p = scene_mesh_.vertices[i];
+      const auto& n = scene_mesh_.normals[i];
+      const auto& c = scene_mesh_.colors[i];
+      v.insert(v.end(), {p.x(), p.y(), p.z(), n.x(), n.y(), n.z(), c.x(), c.y(), c.z()});
+    }
+    glGenVertexArrays(1, &mesh_vao_);
+    glBindVertexArray(mesh_vao_);
+    GLuint vbo = 0, ebo = 0;
+    glGenBuffers(1, &vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(float)), v.data(), GL_STATIC_DRAW);
+    for (int a = 0; a < 3; ++a) {
+      glEnableVertexAttribArray(a);
+      glVertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float), reinterpret_cast<void*>(a * 3 * sizeof(float)));
+    }
+    glGenBuffers(1, &ebo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(scene_mesh_.triangles.size() * sizeof(Eigen::Vector3i)),
+                 scene_mesh_.triangles.data(), GL_STATIC_DRAW);
+    glGenVertexArrays(1, &line_vao_);
+    glBindVertexArray(line_vao_);
+    glGenBuffers(1, &line_vbo_);
+    glBindBuffer(GL_ARRAY_BUFFER, line_vbo_);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+    glBindVertexArray(0);
+    glEnable(GL_PROGRAM_POINT_SIZE);
+  }
+
+  void DrawScene() {
+    int fw = 0, fh = 0;
+    glfwGetFramebufferSize(window_, &fw, &fh);
+    camera_.width = std::max(1, fw);
+    camera_.height = std::max(1, fh);
+    glViewport(0, 0, fw, fh);
+    glClearColor(0.12f, 0.13f, 0.15f, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    const double extent = std::max(1.0, bounds_.diagonal().norm());
+    const Eigen::Matrix4f mvp = camera_.ProjectionMatrix(0.01 * std::min(1.0, camera_.distance), 10 * extent + camera_.distance) * camera_.ViewMatrix();
+    glUseProgram(mesh_program_);
+    glUniformMatrix4fv(glGetUniformLocation(mesh_program_, "mvp"), 1, GL_FALSE, mvp.data());
+    const Eigen::Vector3f eye = camera_.Eye().cast<float>();
+    glUniform3f(glGetUniformLocation(mesh_program_, "eye"), eye.x(), eye.y(), eye.z());
+    glUniform1f(glGetUniformLocation(mesh_program_, "point_size"), 2.0f);
+    glBindVertexArray(mesh_vao_);
+    if (show_points_) {
+      glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(mesh_vertices_));
+    } else {
+      glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh_triangles_), GL_UNSIGNED_INT, nullptr);
+    }
+    // Boxes, keypoints, rectangles, frusta as lines (and points), drawn over the mesh.
+    LineBatch lines, points;
+    const Annotations& a = document_->annotations();
+    const Selection sel = document_->selection();
+    for (size_t i = 0; i < a.boxes.size(); ++i) {
+      const bool selected = sel.kind == ItemKind::kBox && sel.index == static_cast<int>(i);
+      const Eigen::Vector3f c = selected ? Eigen::Vector3f(1, 1, 0.2f) : ClassRgb(a.boxes[i].class_id);
+      const auto corners = a.boxes[i].box.Corners();
+      for (int p = 0; p < 8; ++p)
+        for (int bit = 0; bit < 3; ++bit)
+          if (!(p & (1 << bit))) lines.Add(corners[p], corners[p | (1 << bit)], c);
+    }
+    for (size_t i = 0; i < a.rectangles.size(); ++i) {
+      const RectangleAnnotation& r = a.rectangles[i];
+      Eigen::Vector3d q[4];
+      const double sx[4] = {-1, 1, 1, -1}, sy[4] = {-1, -1, 1, 1};
+      for (int k = 0; k < 4; ++k) q[k] = r.center + r.rotation * Eigen::Vector3d(sx[k] * r.size.x() / 2, sy[k] * r.size.y() / 2, 0);
+      for (int k = 0; k < 4; ++k) lines.Add(q[k], q[(k + 1) % 4], ClassRgb(r.class_id));
+    }
+    for (const KeypointAnnotation& k : a.keypoints) points.Add(k.position, k.position, ClassRgb(k.class_id));
+    if (show_frusta_) {
+      for (size_t i = 0; i < poses_.size(); i += 10) {
+        const Rigid3d& p = poses_[i];
+        const double s = 0.05;
+        const Eigen::Vector3d o = p.translation;
+        Eigen::Vector3d c[4];
+        const double cx[4] = {-1, 1, 1, -1}, cy[4] = {-0.75, -0.75, 0.75, 0.75};
+        for (int k = 0; k < 4; ++k) c[k] = p * Eigen::Vector3d(cx[k] * s, cy[k] * s, 1.5 * s);
+        for (int k = 0; k < 4; ++k) {
+          lines.Add(o, c[k], {0.3f, 0.7f, 1.0f});
+          lines.Add(c[k], c[(k + 1) % 4], {0.3f, 0.7f, 1.0f});
+        }
+      }
+    }
+    glUseProgram(line_program_);
+    glUniformMatrix4fv(glGetUniformLocation(line_program_, "mvp"), 1, GL_FALSE, mvp.data());
+    glBindVertexArray(line_vao_);
+    glDisable(GL_DEPTH_TEST);
+    for (LineBatch* batch : {&lines, &points}) {
+      if (batch->data.empty()) continue;
+      glBindBuffer(GL_ARRAY_BUFFER, line_vbo_);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(batch->data.size() * sizeof(float)), batch->data.data(), GL_STREAM_DRAW);
+      glDrawArrays(batch == &lines ? GL_LINES : GL_POINTS, 0, static_cast<GLsizei>(batch->data.size() / 6));
+    }
+    glBindVertexArray(0);
+  }
+
+  void HandleInput() {
+    ImGuiIO& io = ImGui::GetIO();
+    int ww = 1, wh = 1;
+    glfwGetWindowSize(window_, &ww, &wh);
+    const double scale_x = static_cast<double>(camera_.width) / std::max(1, ww);
+    const double scale_y = static_cast<double>(camera_.height) / std::max(1, wh);
+    // Dragging with a held button: orbit (left), pan (middle, or Shift+left).
+    double x = 0, y = 0;
+    glfwGetCursorPos(window_, &x, &y);
+    if (button_down_ >= 0) {
+      const double dx = x - last_x_, dy = y - last_y_;
+      drag_ += std::abs(dx) + std::abs(dy);
+      if (drag_ >= 3) {
+        if (button_down_ == GLFW_MOUSE_BUTTON_MIDDLE || (button_down_ == GLFW_MOUSE_BUTTON_LEFT && (down_mods_ & GLFW_MOD_SHIFT)))
+          camera_.Pan(dx * scale_x, dy * scale_y);
+        else if (button_down_ == GLFW_MOUSE_BUTTON_LEFT)
+          camera_.Orbit(dx, dy);
+      }
+    }
+    last_x_ = x;
+    last_y_ = y;
+    std::vector<InputEvent> events;
+    events.swap(events_);
+    for (const InputEvent& e : events) {
+      if (e.type == 1) {  // button pressed
+        if (io.WantCaptureMouse || button_down_ >= 0) continue;
+        button_down_ = e.code;
+        down_mods_ = e.mods;
+        drag_ = 0;
+        last_x_ = e.x;
+        last_y_ = e.y;
+      } else if (e.type == 2) {  // button released: a click when the mouse did not move
+        if (e.code != button_down_) continue;
+        if (e.code == GLFW_MOUSE_BUTTON_LEFT && drag_ < 3) {
+          const ViewRay ray = camera_.PixelRay(e.x * scale_x, e.y * scale_y);
+          RunAction([&] { status_ = controller_->Click(ray, (e.mods & GLFW_MOD_SHIFT) != 0); });
+        }
+        button_down_ = -1;
+      } else if (!io.WantCaptureKeyboard) {
+        HandleKey(e.code, e.mods);
+      }
+    }
+  }
+
+  void HandleKey(int key, int mods) {
+    const bool ctrl = mods & GLFW_MOD_CONTROL, shift = mods & GLFW_MOD_SHIFT;
+    if (ctrl) {
+      if (key == GLFW_KEY_Z && shift) document_->Redo();
+      else if (key == GLFW_KEY_Z) document_->Undo();
+      else if (key == GLFW_KEY_Y) document_->Redo();
+      else if (key == GLFW_KEY_S) Save();
+      else if (key == GLFW_KEY_D) status_ = controller_->DuplicateSelected();
+      else if (key == GLFW_KEY_Q) RequestQuit();
+      return;
+    }
+    switch (key) {
+      case GLFW_KEY_B: controller_->SetTool(Tool::kBox); break;
+      case GLFW_KEY_K: controller_->SetTool(Tool::kKeypoint); break;
+      case GLFW_KEY_R: controller_->SetTool(Tool::kRectangle); break;
+      case GLFW_KEY_V: controller_->SetTool(Tool::kSelect); break;
+      case GLFW_KEY_F: camera_.FitTo(bounds_); break;
+      case GLFW_KEY_T: show_frusta_ = !show_frusta_; break;
+      case GLFW_KEY_P: show_preview_ = !show_preview_; break;
+      case GLFW_KEY_DELETE:
+      case GLFW_KEY_BACKSPACE: status_ = controller_->DeleteSelected(); break;
+      case GLFW_KEY_F1: camera_.SetStandardView(StandardView::kTop); break;
+      case GLFW_KEY_F2: camera_.SetStandardView(StandardView::kFront); break;
+      case GLFW_KEY_F3: camera_.SetStandardView(StandardView::kSide); break;
+      case GLFW_KEY_F4: camera_.orthographic = false; break;
+      default:
+        if (key >= GLFW_KEY_0 && key <= GLFW_KEY_9) {
+          if (shift && key == GLFW_KEY_1) show_points_ = false;
+          else if (shift && key == GLFW_KEY_2) show_points_ = true;
+          else if (!shift && document_->metadata().Find(key - GLFW_KEY_0)) status_ = controller_->SetClassOfSelected(key - GLFW_KEY_0);
+        }
+    }
+  }
+
+  // Runs a user action; an error shows a dialog and leaves the document as it was.
+  template <typename F>
+  void RunAction(F action) {
+    try {
+      action();
+    } catch (const std::exception& e) {
+      error_ = e.what();
+    }
+  }
+
+  void Save() {
+    try {
+      document_->Save();
+      status_ = "saved " + document_->path().string();
+    } catch (const InputError& e) {
+      error_ = e.what();  // the document stays open and unsaved
+    }
+  }
+
+  void RequestQuit() {
+    if (document_->dirty()) confirm_quit_ = true;
+    else quit_ = true;
+  }
+
+  void Panels() {
+    const Annotations& a = document_->annotations();
+    ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+    ImGui::SetNextWindowSize(ImVec2(300, 0), ImGuiCond_FirstUseEver);
+    ImGui::Begin("scenelabel studio");
+    ImGui::Text("%s%s", scene_.filename().string().c_str(), document_->dirty() ? "  (unsaved)" : "");
+    ImGui::Text("%zu triangles, %zu boxes", mesh_triangles_, a.boxes.size());
+    ImGui::Separator();
+    const Tool tools[] = {Tool::kSelect, Tool::kBox, Tool::kKeypoint, Tool::kRectangle};
+    for (Tool t : tools) {
+      if (ImGui::RadioButton(ToolName(t), controller_->tool() == t)) controller_->SetTool(t);
+    }
+    ImGui::TextDisabled("Shift+click with the box tool: fit");
+    ImGui::Separator();
+    ImGui::Text("Classes (0-9)");
+    for (const ClassInfo& c : document_->metadata().classes) {
+      int count = 0;
+      for (const BoxAnnotation& b : a.boxes) count += b.class_id == c.class_id;
+      const Eigen::Vector3f rgb = ClassRgb(c.class_id);
+      ImGui::ColorButton(("##c" + std::to_string(c.class_id)).c_str(), ImVec4(rgb.x(), rgb.y(), rgb.z(), 1), 0, ImVec2(12, 12));
+      ImGui::SameLine();
+      const std::string label = std::to_string(c.class_id) + " " + c.name + " (" + std::to_string(count) + ")";
+      if (ImGui::Selectable(label.c_str(), document_->current_class() == c.class_id)) status_ = controller_->SetClassOfSelected(c.class_id);
+    }
+    ImGui::Separator();
+    ImGui::Text("Annotations");
+    for (size_t i = 0; i < a.boxes.size(); ++i) {
+      const std::string label = "box " + std::to_string(i) + ": " + document_->ClassName(a.boxes[i].class_id);
+      if (ImGui::Selectable(label.c_str(), document_->selection() == Selection{ItemKind::kBox, static_cast<int>(i)}))
+        document_->Select({ItemKind::kBox, static_cast<int>(i)});
+    }
+    for (size_t i = 0; i < a.keypoints.size(); ++i) {
+      const std::string label = "keypoint " + std::to_string(i) + ": " + document_->ClassName(a.keypoints[i].class_id);
+      if (ImGui::Selectable(label.c_str(), document_->selection() == Selection{ItemKind::kKeypoint, static_cast<int>(i)}))
+        document_->Select({ItemKind::kKeypoint, static_cast<int>(i)});
+    }
+    for (size_t i = 0; i < a.rectangles.size(); ++i) {
+      const std::string label = "rectangle " + std::to_string(i);
+      if (ImGui::Selectable(label.c_str(), document_->selection() == Selection{ItemKind::kRectangle, static_cast<int>(i)}))
+        document_->Select({ItemKind::kRectangle, static_cast<int>(i)});
+    }
+    const Selection sel = document_->selection();
+    if (sel.kind == ItemKind::kBox) {
+      ImGui::Separator();
+      OrientedBox box = a.boxes[sel.index].box;
+      float pos[3] = {float(box.center.x()), float(box.center.y()), float(box.center.z())};
+      float dims[3] = {float(box.dimensions.x()), float(box.dimensions.y()), float(box.dimensions.z())};
+      const Eigen::Vector3d fwd = box.rotation * Eigen::Vector3d::UnitX();
+      float yaw = float(std::atan2(-fwd.z(), fwd.x()) * 180 / M_PI);
+      bool changed = ImGui::DragFloat3("position", pos, 0.005f);
+      changed |= ImGui::DragFloat("yaw (deg)", &yaw, 0.5f);
+      changed |= ImGui::DragFloat3("size", dims, 0.005f, 0.005f, 10.0f);
+      if (changed && ImGui::IsItemActive() == false) {
+        box.center = {pos[0], pos[1], pos[2]};
+        box.dimensions = Eigen::Vector3d(dims[0], dims[1], dims[2]).cwiseMax(0.005);
+        box.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw * M_PI / 180, up_)) *
+                       Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_);
+        controller_->SetBox(sel.index, box, "edit box");
+      } else if (changed) {
+        pending_box_ = box;
+        pending_box_->center = {pos[0], pos[1], pos[2]};
+        pending_box_->dimensions = Eigen::Vector3d(dims[0], dims[1], dims[2]).cwiseMax(0.005);
+        pending_box_->rotation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw * M_PI / 180, up_)) *
+                                 Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_);
+      }
+      if (pending_box_ && !ImGui::IsAnyItemActive()) {
+        controller_->SetBox(sel.index, *pending_box_, "edit box");
+        pending_box_.reset();
+      }
+      if (ImGui::Button("Fit")) {
+        ViewRay ray;
+        ray.origin = camera_.Eye();
+        ray.direction = (box.center - ray.origin).normalized();
+        status_ = controller_->FitSelected(ray);
+      }
+      ImGui::SameLine();
+      if (ImGui::Button("Duplicate")) status_ = controller_->DuplicateSelected();
+      ImGui::SameLine();
+      if (ImGui::Button("Delete")) status_ = controller_->DeleteSelected();
+    }
+    ImGui::Separator();
+    if (ImGui::Button("Undo") && document_->CanUndo()) document_->Undo();
+    ImGui::SameLine();
+    if (ImGui::Button("Redo") && document_->CanRedo()) document_->Redo();
+    ImGui::SameLine();
+    if (ImGui::Button("Save")) Save();
+    ImGui::Checkbox("frame preview", &show_preview_);
+    ImGui::TextWrapped("%s", status_.c_str());
+    ImGui::End();
+    if (show_preview_) PreviewPanel();
+    Dialogs();
+  }
+
+  // The labels `scenelabel label` would write for one frame (plain geometry with support
+  // removal; the command also re-fuses each box finer), drawn over the frame.
+  void PreviewPanel() {
+    ImGui::SetNextWindowPos(ImVec2(float(camera_.width) - 500, 8), ImGuiCond_FirstUseEver);
+    ImGui::Begin("frame preview", &show_preview_);
+    if (poses_.empty() || records_.empty() || poses_.size() != records_.size()) {
+      ImGui::Text("no trajectory: run `scenelabel integrate`");
+      ImGui::End();
+      return;
+    }
+    bool changed = ImGui::SliderInt("frame", &preview_frame_, 0, static_cast<int>(records_.size()) - 1);
+    const Annotations& a = document_->annotations();
+    const std::string key = AnnotationsToJson(a).dump();
+    if (key != preview_key_) {
+      LabelMesh mesh = PlainLabelMesh(scene_mesh_, a);
+      RemoveSupport(&mesh, a);
+      labeler_ = mesh.mesh.triangles.empty() ? nullptr : std::make_unique<FrameLabeler>(std::move(mesh), a);
+      preview_key_ = key;
+      changed = true;
+    }
+    if ((changed || !preview_texture_) && labeler_) {
+      const int reduction = intrinsics_.color.width >= 1280 ? 4 : 1;
+      const PinholeCamera cam = intrinsics_.color.Scaled(intrinsics_.color.width / reduction, intrinsics_.color.height / reduction);
+      const FrameLabels labels = labeler_->Label(cam, poses_[preview_frame_]);
+      PreviewFrame f;
+      const fs::path color = layout_.ColorPath(FrameStem(records_[preview_frame_].frame));
+      f.bgr = fs::exists(color) ? ReadColorImageReduced(color, reduction) : cv::Mat(cv::Mat::zeros(cam.height, cam.width, CV_8UC3));
+      if (f.bgr.size() != cv::Size(cam.width, cam.height)) cv::resize(f.bgr, f.bgr, cv::Size(cam.width, cam.height));
+      f.instance = labels.instance;
+      for (const BoxLabel& b : labels.boxes) {
+        Bbox2dRow r;
+        r.instance = b.instance;
+        r.class_id = b.class_id;
+        r.visible = b.visible_box;
+        r.visible_fraction = b.visible_fraction;
+        f.boxes.push_back(r);
+        Bbox3dRow r3;
+        r3.instance = b.instance;
+        r3.class_id = b.class_id;
+        r3.corners = b.corners;
+        f.boxes_3d.push_back(r3);
+      }
+      std::map<int, std::string> names;
+      for (const ClassInfo& c : document_->metadata().classes) names[c.class_id] = c.name;
+      DrawLabels(names, &f);
+      cv::Mat rgba;
+      cv::cvtColor(f.bgr, rgba, cv::COLOR_BGR2RGBA);
+      if (!preview_texture_) glGenTextures(1, &preview_texture_);
+      glBindTexture(GL_TEXTURE_2D, preview_texture_);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, rgba.cols, rgba.rows, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
+      preview_size_ = ImVec2(float(rgba.cols), float(rgba.rows));
+    }
+    if (preview_texture_) {
+      const float w = std::min(480.0f, preview_size_.x);
+      ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(preview_texture_)), ImVec2(w, w * preview_size_.y / preview_size_.x));
+    } else {
+      ImGui::Text("annotate a box to see its labels");
+    }
+    ImGui::End();
+  }
+
+  void Dialogs() {
+    if (restore_prompt_) {
+      ImGui::OpenPopup("Restore autosave?");
+      restore_prompt_ = false;
+    }
+    if (ImGui::BeginPopupModal("Restore autosave?", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+      ImGui::Text("%s is newer than annotations.json\n(the studio did not close cleanly).", document_->AutosavePath().filename().string().c_str());
+      if (ImGui::Button("Restore")) {
+        try {
+          document_->RestoreAutosave();
+        } catch (const InputError& e) {
+          error_ = e.what();
+        }
+        ImGui::CloseCurrentPopup();
+      }
+      ImGui::SameLine();
+      if (ImGui::Button("Discard")) {
+        document_->DiscardAutosave();
+        ImGui::CloseCurrentPopup();
+      }
+      ImGui::EndPopup();
+    }
+    if (confirm_quit_) {
+      ImGui::OpenPopup("Unsaved changes");
+      confirm_quit_ = false;
+    }
+    if (ImGui::BeginPopupModal("Unsaved changes", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+      ImGui::Text("Save the annotations before quitting?");
+      if (ImGui::Button("Save and quit")) {
+        Save();
+        quit_ = error_.empty();
+        ImGui::CloseCurrentPopup();
+      }
+      ImGui::SameLine();
+      if (ImGui::Button("Quit without saving")) {
+        quit_ = true;
+        ImGui::CloseCurrentPopup();
+      }
+      ImGui::SameLine();
+      if (ImGui::Button("Cancel")) ImGui::CloseCurrentPopup();
+      ImGui::EndPopup();
+    }
+    if (!error_.empty()) ImGui::OpenPopup("Error");
+    if (ImGui::BeginPopupModal("Error", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+      ImGui::TextWrapped("%s", error_.c_str());
+      ImGui::Text("The annotations are still open; nothing was lost.");
+      if (ImGui::Button("OK")) {
+        error_.clear();
+        ImGui::CloseCurrentPopup();
+      }
+      ImGui::EndPopup();
+    }
+  }
+
+  void DrawFrame() {
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    HandleInput();
+    DrawScene();
+    Panels();
+    ImGui::Render();
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    const std::string title = std::string("scenelabel studio - ") + scene_.filename().string() + (document_->dirty() ? " *" : "");
+    if (title != title_) {
+      glfwSetWindowTitle(window_, title.c_str());
+      title_ = title;
+    }
+  }
+
+  void SaveScreenshot(const fs::path& path) {
+    int fw = 0, fh = 0;
+    glfwGetFramebufferSize(window_, &fw, &fh);
+    cv::Mat rgba(fh, fw, CV_8UC4);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadBuffer(GL_BACK);
+    glReadPixels(0, 0, fw, fh, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
+    cv::Mat bgr;
+    cv::cvtColor(rgba, bgr, cv::COLOR_RGBA2BGR);
+    cv::flip(bgr, bgr, 0);
+    WritePng(path, bgr);
+  }
+
+  fs::path scene_;
+  StudioOptions options_;
+  SceneLayout layout_;
+  std::unique_ptr<AnnotationDocument> document_;
+  std::unique_ptr<ScenePicker> picker_;
+  std::unique_ptr<StudioController> controller_;
+  Mesh scene_mesh_;
+  size_t mesh_vertices_ = 0, mesh_triangles_ = 0;
+  Eigen::AlignedBox3d bounds_;
+  bool gravity_aligned_ = false;
+  Eigen::Vector3d up_ = Eigen::Vector3d::UnitY();
+  std::vector<Rigid3d> poses_;
+  std::vector<FrameRecord> records_;
+  CameraIntrinsics intrinsics_;
+  ViewCamera camera_;
+  GLFWwindow* window_ = nullptr;
+  GLuint mesh_program_ = 0, line_program_ = 0, mesh_vao_ = 0, line_vao_ = 0, line_vbo_ = 0;
+  GLuint preview_texture_ = 0;
+  ImVec2 preview_size_;
+  bool show_points_ = false, show_frusta_ = true, show_preview_ = false;
+  bool quit_ = false, confirm_quit_ = false, restore_prompt_ = false;
+  struct InputEvent {
+    int type = 0;  // 0 key, 1 button pressed, 2 button released
+    int code = 0, mods = 0;
+    double x = 0, y = 0;
+  };
+  std::vector<InputEvent> events_;
+  int button_down_ = -1, down_mods_ = 0;
+  double drag_ = 0, last_x_ = 0, last_y_ = 0;
+  std::string status_ = "B: box tool. Click an object to place a box on it, Shift+click to fit one.";
+  std::string error_, title_, preview_key_;
+  int preview_frame_ = 0;
+  std::unique_ptr<FrameLabeler> labeler_;
+  std::optional<OrientedBox> pending_box_;
+};
+
+}  // namespace
+
+int RunStudio(const fs::path& scene, const StudioOptions& options) {
+  StudioWindow window(scene, options);
+  return window.Run();
+}
+
+}  // namespace scenelabel
