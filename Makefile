@@ -33,6 +33,7 @@ bench: build
 	@bash bench/run.sh $(SCENELABEL)
 	@bash bench/integrate.sh $(SCENELABEL)
 	@bash bench/label.sh $(SCENELABEL)
+	@bash bench/studio.sh $(SCENELABEL)
 
 format:
 	clang-format -i $$(git ls-files '*.cc' '*.h')

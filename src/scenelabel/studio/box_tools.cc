@@ -5,6 +5,7 @@
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <queue>
+#include <unordered_map>
 
 #include "scenelabel/render/ray_caster.h"
 #include "scenelabel/util/error.h"
@@ -158,46 +159,118 @@ std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit
   };
   if (is_support(hit.triangle)) return std::nullopt;
 
-  // 2. Region growing.
-  std::vector<char> seen(mesh.triangles.size(), 0);
-  std::queue<int> queue;
-  queue.push(hit.triangle);
-  seen[hit.triangle] = 1;
-  std::vector<int> region, neighbours;
-  while (!queue.empty()) {
-    const int t = queue.front();
-    queue.pop();
-    region.push_back(t);
-    picker.Neighbours(t, &neighbours);
-    for (int n : neighbours) {
-      if (seen[n]) continue;
-      seen[n] = 1;
-      const Eigen::Vector3i& tri = mesh.triangles[n];
-      bool ok = !is_support(n);
-      for (int c = 0; c < 3 && ok; ++c) {
-        const Eigen::Vector3d p = mesh.vertices[tri[c]].cast<double>();
-        ok = horizontal(p) <= o.radius_m;
-        const Eigen::Vector3d q = mesh.vertices[tri[(c + 1) % 3]].cast<double>();
-        ok = ok && (p - q).norm() <= o.max_edge_m;
-      }
-      if (ok) queue.push(n);
+  // 2. Region growing over vertices, to neighbours within max_edge_m in space (not only along
+  // mesh edges: thin parts of a fused object, like stool legs, often come apart from the rest).
+  const double cell = o.max_edge_m;
+  auto cell_of = [&](const Eigen::Vector3f& p) {
+    return Eigen::Vector3i(static_cast<int>(std::floor(p.x() / cell)), static_cast<int>(std::floor(p.y() / cell)),
+                           static_cast<int>(std::floor(p.z() / cell)));
+  };
+  auto key = [](const Eigen::Vector3i& c) {
+    return (static_cast<int64_t>(c.x() & 0x1fffff) << 42) | (static_cast<int64_t>(c.y() & 0x1fffff) << 21) |
+           static_cast<int64_t>(c.z() & 0x1fffff);
+  };
+  auto is_support_vertex = [&](int v) {
+    if (!result.found_support) return false;
+    const double h = up.dot(mesh.vertices[v].cast<double>());
+    if (h < result.support_height - o.support_tolerance_m) return true;
+    return std::abs(h - result.support_height) <= o.support_tolerance_m &&
+           normals[v].cast<double>().dot(up) >= cos_support;
+  };
+  std::unordered_map<int64_t, std::vector<int>> grid;
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    if (horizontal(mesh.vertices[v].cast<double>()) > o.radius_m) continue;
+    grid[key(cell_of(mesh.vertices[v]))].push_back(static_cast<int>(v));
+  }
+  std::vector<char> taken(mesh.vertices.size(), 0);
+  std::vector<int> region, queue;
+  for (int c = 0; c < 3; ++c) {
+    const int v = mesh.triangles[hit.triangle][c];
+    if (!taken[v] && !is_support_vertex(v)) {
+      taken[v] = 1;
+      queue.push_back(v);
     }
+  }
+  const float max_d2 = static_cast<float>(cell * cell);
+  const Eigen::Vector3d gx0 = up.unitOrthogonal(), gz0 = gx0.cross(up);
+  for (int pass = 0; pass < 4; ++pass) {
+  while (!queue.empty()) {
+    const int v = queue.back();
+    queue.pop_back();
+    region.push_back(v);
+    const Eigen::Vector3i c = cell_of(mesh.vertices[v]);
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find(key(c + Eigen::Vector3i(dx, dy, dz)));
+          if (it == grid.end()) continue;
+          for (int n : it->second) {
+            if (taken[n] || (mesh.vertices[n] - mesh.vertices[v]).squaredNorm() > max_d2) continue;
+            taken[n] = 1;
+            if (!is_support_vertex(n)) queue.push_back(n);
+          }
+        }
+      }
+    }
+  }
+  // Parts of the object stacked over what was found but not touching it (a stool's seat over a
+  // leg whose top the cameras never saw): seed from vertices above or below the footprint.
+  if (region.size() < 3) break;
+  std::vector<cv::Point2f> footprint;
+  for (int v : region) {
+    const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
+    footprint.emplace_back(static_cast<float>(gx0.dot(p)), static_cast<float>(gz0.dot(p)));
+  }
+  const cv::RotatedRect r = cv::minAreaRect(footprint);
+  const double ca = std::cos(r.angle * M_PI / 180), sa = std::sin(r.angle * M_PI / 180);
+  const double half_w = r.size.width / 2 + 0.02, half_h = r.size.height / 2 + 0.02;
+  for (const auto& [k, verts] : grid) {
+    for (int n : verts) {
+      if (taken[n] || is_support_vertex(n)) continue;
+      const Eigen::Vector3d p = mesh.vertices[n].cast<double>();
+      const double u = gx0.dot(p) - r.center.x, w = gz0.dot(p) - r.center.y;
+      if (std::abs(ca * u + sa * w) <= half_w && std::abs(-sa * u + ca * w) <= half_h) {
+        taken[n] = 1;
+        queue.push_back(n);
+      }
+    }
+  }
+  if (queue.empty()) break;
   }
 
   // 3. The tight upright box: min-area rectangle in the ground plane, height from the support.
   const Eigen::Vector3d gx = up.unitOrthogonal(), gz = gx.cross(up);
-  std::vector<cv::Point2f> ground;
+  // The footprint from points clear of the support: where a fused object meets its support the
+  // surface bends outwards over a few centimetres, which would widen the box.
+  std::vector<cv::Point2f> ground, low;
   double h_min = 1e18, h_max = -1e18;
-  for (int t : region) {
-    for (int c = 0; c < 3; ++c) {
-      const Eigen::Vector3d p = mesh.vertices[mesh.triangles[t][c]].cast<double>();
-      ground.emplace_back(static_cast<float>(gx.dot(p)), static_cast<float>(gz.dot(p)));
-      h_min = std::min(h_min, up.dot(p));
-      h_max = std::max(h_max, up.dot(p));
+  for (int v : region) {
+    {
+      const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
+      const cv::Point2f g(static_cast<float>(gx.dot(p)), static_cast<float>(gz.dot(p)));
+      const double h = up.dot(p);
+      if (result.found_support && h < result.support_height + o.footprint_clearance_m) {
+        low.push_back(g);
+      } else {
+        ground.push_back(g);
+      }
+      h_min = std::min(h_min, h);
+      h_max = std::max(h_max, h);
     }
   }
-  if (ground.size() < 3) return std::nullopt;
-  const cv::RotatedRect rect = cv::minAreaRect(ground);
+  std::vector<cv::Point2f> all = ground;
+  all.insert(all.end(), low.begin(), low.end());
+  if (all.size() < 3) return std::nullopt;
+  cv::RotatedRect rect = cv::minAreaRect(all);
+  if (ground.size() >= 30) {
+    // Keep the footprint of the points clear of the support unless the low points reach well
+    // beyond it (a real base, as under a lamp), not just the bend into the support.
+    const cv::RotatedRect high = cv::minAreaRect(ground);
+    const float grow = 2 * static_cast<float>(o.footprint_clearance_m);
+    const float all_long = std::max(rect.size.width, rect.size.height), all_short = std::min(rect.size.width, rect.size.height);
+    const float high_long = std::max(high.size.width, high.size.height), high_short = std::min(high.size.width, high.size.height);
+    if (all_long - high_long < grow && all_short - high_short < grow) rect = high;
+  }
   const double angle = rect.angle * M_PI / 180.0;
   const Eigen::Vector3d axis_x = std::cos(angle) * gx + std::sin(angle) * gz;
   const double bottom = result.found_support ? std::min(result.support_height, h_max) : h_min;
@@ -205,7 +278,7 @@ std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit
   result.box.dimensions = Eigen::Vector3d(std::max(0.005f, rect.size.width), std::max(0.005, h_max - bottom),
                                           std::max(0.005f, rect.size.height));
   result.box.center = rect.center.x * gx + rect.center.y * gz + up * ((bottom + h_max) / 2);
-  result.triangles = region.size();
+  result.vertices = region.size();
   return result;
 }
 

@@ -50,12 +50,13 @@ struct FitOptions {
   double radius_m = 0.7;            // horizontal reach of the region growing from the hit
   double support_tolerance_m = 0.015;
   double support_normal_deg = 30.0;
-  double max_edge_m = 0.03;         // longer mesh edges are depth gaps: not crossed
+  double max_edge_m = 0.045;        // larger gaps between surface points are not crossed
+  double footprint_clearance_m = 0.03;  // the footprint ignores points this close to the support
 };
 
 struct FitResult {
   OrientedBox box;
-  size_t triangles = 0;           // in the segmented object
+  size_t vertices = 0;            // in the segmented object
   bool found_support = false;     // a supporting plane was found below the hit
   double support_height = 0.0;    // along up
 };

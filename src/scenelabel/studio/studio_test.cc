@@ -227,9 +227,8 @@ TEST(BoxTools, OneClickFitMatchesTheTrueBoxes) {
     EXPECT_NEAR(fit->support_height, 0.0, 0.005);
     const double iou = BoxIou3d(fit->box, t);
     std::printf("object %zu: fitted 3D IoU %.3f\n", k, iou);
-    // Objects 0..4 are a box, a bottle, a pole, a pouf and a stool: boxy and rounded ones fit
-    // tightly; thin ones lose a centimetre to the 1 cm fusion on each side.
-    EXPECT_GT(iou, k == 0 || k == 3 ? 0.7 : 0.4) << "object " << k;
+    // Objects 0..4: a box, a bottle, a pole on a round base, a pouf and a stool on thin legs.
+    EXPECT_GT(iou, 0.7) << "object " << k;
   }
   // Clicking the floor itself fits nothing.
   EXPECT_FALSE(FitBoxAtHit(picker, *picker.Pick(FloorRay(picker)), Eigen::Vector3d::UnitY()));

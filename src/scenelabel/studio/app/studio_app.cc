@@ -93,6 +93,7 @@ Eigen::Vector3f ClassRgb(int class_id) {
 class StudioWindow {
  public:
   StudioWindow(const fs::path& scene, const StudioOptions& options) : scene_(scene), options_(options), layout_(scene) {
+    const auto start = std::chrono::steady_clock::now();
     if (!fs::exists(layout_.IntegratedMesh()))
       throw InputError(layout_.IntegratedMesh().string(), "", "expected an integrated scene: run `scenelabel integrate` first");
     Mesh mesh = ReadMesh(layout_.IntegratedMesh());
@@ -119,6 +120,8 @@ class StudioWindow {
       if (options.distance > 0) camera_.distance = options.distance;
     }
     restore_prompt_ = document_->HasNewerAutosave();
+    show_preview_ = options.show_preview;
+    load_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
   int Run() {
@@ -160,8 +163,16 @@ class StudioWindow {
       auto* self = static_cast<StudioWindow*>(glfwGetWindowUserPointer(w));
       if (!ImGui::GetIO().WantCaptureMouse) self->camera_.Zoom(dy);
     });
+    const auto upload_start = std::chrono::steady_clock::now();
     Upload();
-    int frame = 0;
+    DrawFrame();
+    glfwSwapBuffers(window_);
+    char line[256];
+    std::snprintf(line, sizeof(line), "studio: opened %s, %zu triangles: %.2f s to read and index, %.2f s to the first frame",
+                  scene_.string().c_str(), mesh_triangles_, load_seconds_,
+                  load_seconds_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - upload_start).count());
+    LogInfo(line);
+    int frame = 1;
     auto last = std::chrono::steady_clock::now();
     double frame_ms_sum = 0;
     int frame_ms_count = 0;
@@ -660,6 +671,7 @@ class StudioWindow {
   std::unique_ptr<StudioController> controller_;
   Mesh scene_mesh_;
   size_t mesh_vertices_ = 0, mesh_triangles_ = 0;
+  double load_seconds_ = 0;
   Eigen::AlignedBox3d bounds_;
   bool gravity_aligned_ = false;
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitY();

@@ -19,6 +19,7 @@ struct StudioOptions {
   // Start looking at this point from this distance (scripts and tests); default: fit the scene.
   std::optional<Eigen::Vector3d> look_at;
   double distance = 0.0;
+  bool show_preview = false;  // open the frame preview panel
   // Print the time of each frame to stderr after this many frames (benchmarks); 0 = off.
   int report_frames = 0;
 };

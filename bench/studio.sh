@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# `make bench`, part 4: the studio. One-click fit accuracy (3D IoU per object shape) on integrated
+# synthetic scenes; frame time on a ~1M-triangle mesh and load time of a ~2M-triangle mesh under
+# Xvfb (Mesa llvmpipe). Uses the scenes of bench/label.sh. Writes bench-out/studio.md.
+set -euo pipefail
+BIN=$(realpath "${1:-build/bin/scenelabel}")
+FIT=$(dirname "$BIN")/studio_fit
+OUT=$(realpath "${BENCH_OUT:-bench-out}")
+LABEL_DS="$OUT/dataset-label"
+[ -d "$LABEL_DS/refined" ] || { echo "bench/studio.sh: run bench/label.sh first" >&2; exit 1; }
+SCENES=("$LABEL_DS/refined/capture-integrate-1000")
+for seed in 21 5; do
+  CAP="$OUT/capture-studio-$seed"
+  if [ ! -f "$CAP/rgb.mp4" ]; then "$BIN" synth "$CAP" --seed $seed --frames 200 -q --force; fi
+  rm -rf "$OUT/dataset-studio-$seed"
+  "$BIN" import "$CAP" --out "$OUT/dataset-studio-$seed" -q
+  "$BIN" integrate "$OUT/dataset-studio-$seed" -q
+  SCENES+=("$OUT/dataset-studio-$seed/capture-studio-$seed")
+done
+FIT_TABLE=$("$FIT" "${SCENES[@]}")
+
+# Frame time: the ~1M-triangle mesh of the label benchmark, 200 frames without vsync.
+FRAMES=$(xvfb-run -a -s "-screen 0 1280x800x24" "$BIN" studio "$LABEL_DS/fine-mesh/capture-integrate-1000" --report-frames 200 2>&1 | grep "ms per frame")
+# Load time: a ~2M-triangle mesh (the same capture fused at 4.8 mm).
+BIG="$OUT/dataset-studio-2m"
+if [ ! -f "$BIG/capture-integrate-1000/scene/integrated.ply" ]; then
+  rm -rf "$BIG"
+  "$BIN" import "$OUT/capture-integrate-1000" --out "$BIG" -q
+  "$BIN" integrate "$BIG" --voxel-size 0.0048 -q
+fi
+LOAD=$(xvfb-run -a -s "-screen 0 1280x800x24" "$BIN" studio "$BIG/capture-integrate-1000" --screenshot "$OUT/studio-2m.png" 2>&1 | grep "opened")
+GL=$(xvfb-run -a -s "-screen 0 1280x800x24" glxinfo -B 2>/dev/null | grep -E "OpenGL renderer|core profile version" | tr '\n' ';' || true)
+cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
+{
+  echo "### Studio benchmark ($(date -u +%Y-%m-%d), $(nproc) cores, $cpu)"
+  echo
+  echo "One-click fit (\`FitBoxAtHit\`, what Shift+click does): per object, one click from a camera position of"
+  echo "the capture that sees the object, aimed at its upper middle; 3D IoU of the fitted box against the true"
+  echo "box. Scenes: synth seed 11 (1000 frames), 21 and 5 (200 frames), integrated with default options."
+  echo
+  echo "$FIT_TABLE"
+  echo
+  echo "Target: >= 0.7 for boxy and rounded objects."
+  echo
+  echo "Under Xvfb (${GL:-Mesa llvmpipe}), 1280x800 window:"
+  echo
+  echo "- frame time: \`${FRAMES#studio: }\`"
+  echo "- load: \`${LOAD#studio: }\`"
+} | tee "$OUT/studio.md"
