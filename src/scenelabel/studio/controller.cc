@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 namespace scenelabel {
 
@@ -186,6 +187,89 @@ void StudioController::SetBox(int index, const OrientedBox& box, const std::stri
   if (index < 0 || index >= static_cast<int>(a.boxes.size())) return;
   a.boxes[index].box = box;
   document_->Edit(what, a, {ItemKind::kBox, index});
+}
+
+namespace {
+
+// Where the ray meets the plane through `point` with normal `normal`.
+std::optional<Eigen::Vector3d> OnPlane(const ViewRay& ray, const Eigen::Vector3d& point, const Eigen::Vector3d& normal) {
+  const double d = ray.direction.dot(normal);
+  if (std::abs(d) < 1e-6) return std::nullopt;
+  const double t = (point - ray.origin).dot(normal) / d;
+  if (t <= 0) return std::nullopt;
+  return ray.origin + t * ray.direction;
+}
+
+}  // namespace
+
+bool StudioController::BeginDrag(const ViewRay& ray, DragMode mode) {
+  const Selection s = document_->selection();
+  if (s.kind != ItemKind::kBox) return false;
+  const OrientedBox& box = document_->annotations().boxes[s.index].box;
+  const std::optional<double> t = RayBoxDistance(ray, box);
+  if (!t) return false;
+  drag_index_ = s.index;
+  drag_mode_ = mode;
+  drag_start_ = drag_box_ = box;
+  drag_grab_ = ray.origin + *t * ray.direction;
+  // The grabbed face: the box axis along which the grab point is furthest out, relative to size.
+  const Eigen::Vector3d local = box.rotation.conjugate() * (drag_grab_ - box.center);
+  drag_axis_ = 0;
+  double best = -1;
+  for (int a = 0; a < 3; ++a) {
+    const double r = std::abs(local[a]) / std::max(1e-9, box.dimensions[a] / 2);
+    if (r > best) {
+      best = r;
+      drag_axis_ = a;
+    }
+  }
+  drag_sign_ = local[drag_axis_] >= 0 ? 1.0 : -1.0;
+  return true;
+}
+
+void StudioController::UpdateDrag(const ViewRay& ray) {
+  if (drag_index_ < 0) return;
+  drag_box_ = drag_start_;
+  if (drag_mode_ == DragMode::kResize) {
+    // The face moves along its normal: the closest point of the ray to the line through the grab.
+    const Eigen::Vector3d n = drag_start_.rotation * Eigen::Vector3d::Unit(drag_axis_) * drag_sign_;
+    const Eigen::Vector3d w = ray.origin - drag_grab_;
+    const double b = n.dot(ray.direction), d = n.dot(w), e = ray.direction.dot(w);
+    const double denom = 1 - b * b;
+    if (denom < 1e-6) return;
+    const double along = (d - b * e) / denom;  // signed travel of the face
+    const double size = std::max(0.01, drag_start_.dimensions[drag_axis_] + along);
+    const double grown = size - drag_start_.dimensions[drag_axis_];
+    drag_box_.dimensions[drag_axis_] = size;
+    drag_box_.center = drag_start_.center + n * (grown / 2);  // the opposite face stays
+    return;
+  }
+  const std::optional<Eigen::Vector3d> p = OnPlane(ray, drag_grab_, up_);
+  if (!p) return;
+  if (drag_mode_ == DragMode::kMove) {
+    Eigen::Vector3d delta = *p - drag_grab_;
+    delta -= delta.dot(up_) * up_;
+    drag_box_.center = drag_start_.center + delta;
+  } else {
+    Eigen::Vector3d a = drag_grab_ - drag_start_.center, b = *p - drag_start_.center;
+    a -= a.dot(up_) * up_;
+    b -= b.dot(up_) * up_;
+    if (a.norm() < 1e-6 || b.norm() < 1e-6) return;
+    const double angle = std::atan2(a.cross(b).dot(up_), a.dot(b));
+    drag_box_.rotation = (Eigen::Quaterniond(Eigen::AngleAxisd(angle, up_)) * drag_start_.rotation).normalized();
+  }
+}
+
+void StudioController::EndDrag() {
+  if (drag_index_ < 0) return;
+  const int index = drag_index_;
+  drag_index_ = -1;
+  const bool changed = !drag_box_.center.isApprox(drag_start_.center) ||
+                       !drag_box_.dimensions.isApprox(drag_start_.dimensions) ||
+                       drag_box_.rotation.angularDistance(drag_start_.rotation) > 1e-9;
+  if (!changed) return;
+  const char* what = drag_mode_ == DragMode::kMove ? "move box" : drag_mode_ == DragMode::kRotate ? "rotate box" : "resize box";
+  SetBox(index, drag_box_, what);
 }
 
 }  // namespace scenelabel

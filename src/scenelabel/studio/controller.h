@@ -34,6 +34,18 @@ class StudioController {
   // Replaces box `index` (numeric fields, handles).
   void SetBox(int index, const OrientedBox& box, const std::string& what);
 
+  // Dragging the selected box with the mouse (select tool): move it over the horizontal plane
+  // through the grabbed point, turn it about up around its centre, or push the grabbed face out
+  // or in (resize). BeginDrag returns false when the ray misses the selected box; UpdateDrag
+  // changes only the preview (dragged_box); EndDrag makes it one undoable edit.
+  enum class DragMode { kMove, kRotate, kResize };
+  bool BeginDrag(const ViewRay& ray, DragMode mode);
+  void UpdateDrag(const ViewRay& ray);
+  void EndDrag();
+  bool dragging() const { return drag_index_ >= 0; }
+  const OrientedBox& dragged_box() const { return drag_box_; }
+  int dragged_index() const { return drag_index_; }
+
   // Points clicked so far by the rectangle tool (0, 1 or 2).
   int pending_rectangle_points() const { return static_cast<int>(rectangle_points_.size()); }
 
@@ -45,6 +57,12 @@ class StudioController {
   bool gravity_aligned_;
   Tool tool_ = Tool::kBox;
   std::vector<SurfaceHit> rectangle_points_;
+  int drag_index_ = -1;
+  DragMode drag_mode_ = DragMode::kMove;
+  OrientedBox drag_start_, drag_box_;
+  Eigen::Vector3d drag_grab_ = Eigen::Vector3d::Zero();
+  int drag_axis_ = 0;        // resize: the box axis of the grabbed face
+  double drag_sign_ = 1.0;   // and its side
 };
 
 }  // namespace scenelabel

@@ -304,5 +304,51 @@ TEST(Controller, ToolsMakeUndoableEdits) {
   EXPECT_GT(std::abs((r.rotation * Eigen::Vector3d::UnitZ()).y()), 0.99);  // on the floor
 }
 
+TEST(Controller, DragMovesTurnsAndResizesTheSelectedBox) {
+  TempScene scene;
+  std::vector<OrientedBox> truth;
+  ScenePicker picker(WorldMesh(&truth));
+  AnnotationDocument doc(scene.dir);
+  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+  Annotations a;
+  BoxAnnotation b;
+  b.box.center = {0, 0.1, 0};
+  b.box.dimensions = {0.4, 0.2, 0.4};
+  a.boxes.push_back(b);
+  doc.Edit("add box", a, {ItemKind::kBox, 0});
+  auto ray_at = [](const Eigen::Vector3d& p) {
+    ViewRay r;
+    r.origin = p + Eigen::Vector3d(0, 2, 1);
+    r.direction = (p - r.origin).normalized();
+    return r;
+  };
+  // Move: grab the top face centre, drag 0.3 m along +x.
+  ASSERT_TRUE(c.BeginDrag(ray_at({0, 0.2, 0}), StudioController::DragMode::kMove));
+  c.UpdateDrag(ray_at({0.3, 0.2, 0}));
+  EXPECT_LT((c.dragged_box().center - Eigen::Vector3d(0.3, 0.1, 0)).norm(), 1e-6);
+  EXPECT_LT((doc.annotations().boxes[0].box.center - Eigen::Vector3d(0, 0.1, 0)).norm(), 1e-12);  // preview only
+  c.EndDrag();
+  EXPECT_LT((doc.annotations().boxes[0].box.center - Eigen::Vector3d(0.3, 0.1, 0)).norm(), 1e-6);
+  EXPECT_EQ(doc.UndoName(), "move box");
+  // Rotate: grab a top corner region and swing it a quarter turn about the centre.
+  const Eigen::Vector3d centre(0.3, 0.2, 0);
+  ASSERT_TRUE(c.BeginDrag(ray_at(centre + Eigen::Vector3d(0.15, 0, 0)), StudioController::DragMode::kRotate));
+  c.UpdateDrag(ray_at(centre + Eigen::Vector3d(0, 0, -0.15)));
+  c.EndDrag();
+  const Eigen::Vector3d x_axis = doc.annotations().boxes[0].box.rotation * Eigen::Vector3d::UnitX();
+  EXPECT_LT((x_axis - Eigen::Vector3d(0, 0, -1)).norm(), 1e-6);
+  // Resize: grab the side face facing the camera (+z) and pull it 0.1 m out.
+  doc.Undo();
+  const double half = 0.2;
+  ASSERT_TRUE(c.BeginDrag(ray_at(Eigen::Vector3d(0.3, 0.1, half)), StudioController::DragMode::kResize));
+  c.UpdateDrag(ray_at(Eigen::Vector3d(0.3, 0.1, half + 0.1)));
+  c.EndDrag();
+  const OrientedBox& r = doc.annotations().boxes[0].box;
+  EXPECT_NEAR(r.dimensions.z(), 0.5, 0.02);
+  EXPECT_NEAR(r.center.z() - r.dimensions.z() / 2, -0.2, 1e-6);  // the far face stayed
+  // Missing the box starts no drag.
+  EXPECT_FALSE(c.BeginDrag(ray_at({2, 0, 2}), StudioController::DragMode::kMove));
+}
+
 }  // namespace
 }  // namespace scenelabel

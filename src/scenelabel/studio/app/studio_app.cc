@@ -281,7 +281,8 @@ class StudioWindow {
     for (size_t i = 0; i < a.boxes.size(); ++i) {
       const bool selected = sel.kind == ItemKind::kBox && sel.index == static_cast<int>(i);
       const Eigen::Vector3f c = selected ? Eigen::Vector3f(1, 1, 0.2f) : ClassRgb(a.boxes[i].class_id);
-      const auto corners = a.boxes[i].box.Corners();
+      const bool dragged = controller_->dragging() && controller_->dragged_index() == static_cast<int>(i);
+      const auto corners = dragged ? controller_->dragged_box().Corners() : a.boxes[i].box.Corners();
       for (int p = 0; p < 8; ++p)
         for (int bit = 0; bit < 3; ++bit)
           if (!(p & (1 << bit))) lines.Add(corners[p], corners[p | (1 << bit)], c);
@@ -333,7 +334,9 @@ class StudioWindow {
     if (button_down_ >= 0) {
       const double dx = x - last_x_, dy = y - last_y_;
       drag_ += std::abs(dx) + std::abs(dy);
-      if (drag_ >= 3) {
+      if (controller_->dragging()) {
+        controller_->UpdateDrag(camera_.PixelRay(x * scale_x, y * scale_y));
+      } else if (drag_ >= 3) {
         if (button_down_ == GLFW_MOUSE_BUTTON_MIDDLE || (button_down_ == GLFW_MOUSE_BUTTON_LEFT && (down_mods_ & GLFW_MOD_SHIFT)))
           camera_.Pan(dx * scale_x, dy * scale_y);
         else if (button_down_ == GLFW_MOUSE_BUTTON_LEFT)
@@ -352,8 +355,21 @@ class StudioWindow {
         drag_ = 0;
         last_x_ = e.x;
         last_y_ = e.y;
+        // With the select tool, pressing on the selected box grabs it: drag moves it, Ctrl+drag
+        // turns it, Alt+drag pushes the grabbed face (resize).
+        if (e.code == GLFW_MOUSE_BUTTON_LEFT && controller_->tool() == Tool::kSelect) {
+          const auto mode = (e.mods & GLFW_MOD_CONTROL) ? StudioController::DragMode::kRotate
+                            : (e.mods & GLFW_MOD_ALT)   ? StudioController::DragMode::kResize
+                                                        : StudioController::DragMode::kMove;
+          controller_->BeginDrag(camera_.PixelRay(e.x * scale_x, e.y * scale_y), mode);
+        }
       } else if (e.type == 2) {  // button released: a click when the mouse did not move
         if (e.code != button_down_) continue;
+        if (controller_->dragging()) {
+          controller_->EndDrag();
+          button_down_ = -1;
+          continue;
+        }
         if (e.code == GLFW_MOUSE_BUTTON_LEFT && drag_ < 3) {
           const ViewRay ray = camera_.PixelRay(e.x * scale_x, e.y * scale_y);
           RunAction([&] { status_ = controller_->Click(ray, (e.mods & GLFW_MOD_SHIFT) != 0); });
