@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 
@@ -110,9 +111,11 @@ class StudioWindow {
     for (const Eigen::Vector3f& v : mesh.vertices) bounds_.extend(v.cast<double>());
     mesh_vertices_ = mesh.vertices.size();
     mesh_triangles_ = mesh.triangles.size();
-    scene_mesh_ = mesh;
-    picker_ = std::make_unique<ScenePicker>(std::move(mesh));
-    controller_ = std::make_unique<StudioController>(document_.get(), picker_.get(), up_, gravity_aligned_);
+    scene_mesh_ = std::move(mesh);
+    // The picking index (Embree BVH, adjacency) is built while the window opens and draws.
+    picker_future_ = std::async(std::launch::async, [copy = scene_mesh_]() mutable {
+      return std::make_unique<ScenePicker>(std::move(copy));
+    });
     camera_.SetUp(up_);
     camera_.FitTo(bounds_);
     if (options.look_at) {
@@ -215,6 +218,18 @@ class StudioWindow {
   }
 
  private:
+  // The controller, once the picking index is ready (waits for it the first time).
+  bool ControllerReady() {
+    return controller_ || picker_future_.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+  }
+  StudioController& Controller() {
+    if (!controller_) {
+      picker_ = picker_future_.get();
+      controller_ = std::make_unique<StudioController>(document_.get(), picker_.get(), up_, gravity_aligned_);
+    }
+    return *controller_;
+  }
+
   void Upload() {
     mesh_program_ = CompileProgram(kMeshVertex, kMeshFragment);
     line_program_ = CompileProgram(kLineVertex, kMeshFragment);
@@ -281,7 +296,7 @@ class StudioWindow {
     for (size_t i = 0; i < a.boxes.size(); ++i) {
       const bool selected = sel.kind == ItemKind::kBox && sel.index == static_cast<int>(i);
       const Eigen::Vector3f c = selected ? Eigen::Vector3f(1, 1, 0.2f) : ClassRgb(a.boxes[i].class_id);
-      const bool dragged = controller_->dragging() && controller_->dragged_index() == static_cast<int>(i);
+      const bool dragged = controller_ && controller_->dragging() && controller_->dragged_index() == static_cast<int>(i);
       const auto corners = dragged ? controller_->dragged_box().Corners() : a.boxes[i].box.Corners();
       for (int p = 0; p < 8; ++p)
         for (int bit = 0; bit < 3; ++bit)
@@ -334,7 +349,7 @@ class StudioWindow {
     if (button_down_ >= 0) {
       const double dx = x - last_x_, dy = y - last_y_;
       drag_ += std::abs(dx) + std::abs(dy);
-      if (controller_->dragging()) {
+      if (controller_ && controller_->dragging()) {
         controller_->UpdateDrag(camera_.PixelRay(x * scale_x, y * scale_y));
       } else if (drag_ >= 3) {
         if (button_down_ == GLFW_MOUSE_BUTTON_MIDDLE || (button_down_ == GLFW_MOUSE_BUTTON_LEFT && (down_mods_ & GLFW_MOD_SHIFT)))
@@ -357,22 +372,22 @@ class StudioWindow {
         last_y_ = e.y;
         // With the select tool, pressing on the selected box grabs it: drag moves it, Ctrl+drag
         // turns it, Alt+drag pushes the grabbed face (resize).
-        if (e.code == GLFW_MOUSE_BUTTON_LEFT && controller_->tool() == Tool::kSelect) {
+        if (e.code == GLFW_MOUSE_BUTTON_LEFT && Controller().tool() == Tool::kSelect) {
           const auto mode = (e.mods & GLFW_MOD_CONTROL) ? StudioController::DragMode::kRotate
                             : (e.mods & GLFW_MOD_ALT)   ? StudioController::DragMode::kResize
                                                         : StudioController::DragMode::kMove;
-          controller_->BeginDrag(camera_.PixelRay(e.x * scale_x, e.y * scale_y), mode);
+          Controller().BeginDrag(camera_.PixelRay(e.x * scale_x, e.y * scale_y), mode);
         }
       } else if (e.type == 2) {  // button released: a click when the mouse did not move
         if (e.code != button_down_) continue;
-        if (controller_->dragging()) {
-          controller_->EndDrag();
+        if (Controller().dragging()) {
+          Controller().EndDrag();
           button_down_ = -1;
           continue;
         }
         if (e.code == GLFW_MOUSE_BUTTON_LEFT && drag_ < 3) {
           const ViewRay ray = camera_.PixelRay(e.x * scale_x, e.y * scale_y);
-          RunAction([&] { status_ = controller_->Click(ray, (e.mods & GLFW_MOD_SHIFT) != 0); });
+          RunAction([&] { status_ = Controller().Click(ray, (e.mods & GLFW_MOD_SHIFT) != 0); });
         }
         button_down_ = -1;
       } else if (!io.WantCaptureKeyboard) {
@@ -388,20 +403,20 @@ class StudioWindow {
       else if (key == GLFW_KEY_Z) document_->Undo();
       else if (key == GLFW_KEY_Y) document_->Redo();
       else if (key == GLFW_KEY_S) Save();
-      else if (key == GLFW_KEY_D) status_ = controller_->DuplicateSelected();
+      else if (key == GLFW_KEY_D) status_ = Controller().DuplicateSelected();
       else if (key == GLFW_KEY_Q) RequestQuit();
       return;
     }
     switch (key) {
-      case GLFW_KEY_B: controller_->SetTool(Tool::kBox); break;
-      case GLFW_KEY_K: controller_->SetTool(Tool::kKeypoint); break;
-      case GLFW_KEY_R: controller_->SetTool(Tool::kRectangle); break;
-      case GLFW_KEY_V: controller_->SetTool(Tool::kSelect); break;
+      case GLFW_KEY_B: Controller().SetTool(Tool::kBox); break;
+      case GLFW_KEY_K: Controller().SetTool(Tool::kKeypoint); break;
+      case GLFW_KEY_R: Controller().SetTool(Tool::kRectangle); break;
+      case GLFW_KEY_V: Controller().SetTool(Tool::kSelect); break;
       case GLFW_KEY_F: camera_.FitTo(bounds_); break;
       case GLFW_KEY_T: show_frusta_ = !show_frusta_; break;
       case GLFW_KEY_P: show_preview_ = !show_preview_; break;
       case GLFW_KEY_DELETE:
-      case GLFW_KEY_BACKSPACE: status_ = controller_->DeleteSelected(); break;
+      case GLFW_KEY_BACKSPACE: status_ = Controller().DeleteSelected(); break;
       case GLFW_KEY_F1: camera_.SetStandardView(StandardView::kTop); break;
       case GLFW_KEY_F2: camera_.SetStandardView(StandardView::kFront); break;
       case GLFW_KEY_F3: camera_.SetStandardView(StandardView::kSide); break;
@@ -410,7 +425,7 @@ class StudioWindow {
         if (key >= GLFW_KEY_0 && key <= GLFW_KEY_9) {
           if (shift && key == GLFW_KEY_1) show_points_ = false;
           else if (shift && key == GLFW_KEY_2) show_points_ = true;
-          else if (!shift && document_->metadata().Find(key - GLFW_KEY_0)) status_ = controller_->SetClassOfSelected(key - GLFW_KEY_0);
+          else if (!shift && document_->metadata().Find(key - GLFW_KEY_0)) status_ = Controller().SetClassOfSelected(key - GLFW_KEY_0);
         }
     }
   }
@@ -448,8 +463,12 @@ class StudioWindow {
     ImGui::Text("%zu triangles, %zu boxes", mesh_triangles_, a.boxes.size());
     ImGui::Separator();
     const Tool tools[] = {Tool::kSelect, Tool::kBox, Tool::kKeypoint, Tool::kRectangle};
-    for (Tool t : tools) {
-      if (ImGui::RadioButton(ToolName(t), controller_->tool() == t)) controller_->SetTool(t);
+    if (ControllerReady()) {
+      for (Tool t : tools) {
+        if (ImGui::RadioButton(ToolName(t), Controller().tool() == t)) Controller().SetTool(t);
+      }
+    } else {
+      ImGui::TextDisabled("indexing the mesh for picking...");
     }
     ImGui::TextDisabled("Shift+click with the box tool: fit");
     ImGui::Separator();
@@ -461,7 +480,7 @@ class StudioWindow {
       ImGui::ColorButton(("##c" + std::to_string(c.class_id)).c_str(), ImVec4(rgb.x(), rgb.y(), rgb.z(), 1), 0, ImVec2(12, 12));
       ImGui::SameLine();
       const std::string label = std::to_string(c.class_id) + " " + c.name + " (" + std::to_string(count) + ")";
-      if (ImGui::Selectable(label.c_str(), document_->current_class() == c.class_id)) status_ = controller_->SetClassOfSelected(c.class_id);
+      if (ImGui::Selectable(label.c_str(), document_->current_class() == c.class_id)) status_ = Controller().SetClassOfSelected(c.class_id);
     }
     ImGui::Separator();
     ImGui::Text("Annotations");
@@ -496,7 +515,7 @@ class StudioWindow {
         box.dimensions = Eigen::Vector3d(dims[0], dims[1], dims[2]).cwiseMax(0.005);
         box.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw * M_PI / 180, up_)) *
                        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_);
-        controller_->SetBox(sel.index, box, "edit box");
+        Controller().SetBox(sel.index, box, "edit box");
       } else if (changed) {
         pending_box_ = box;
         pending_box_->center = {pos[0], pos[1], pos[2]};
@@ -505,19 +524,19 @@ class StudioWindow {
                                  Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_);
       }
       if (pending_box_ && !ImGui::IsAnyItemActive()) {
-        controller_->SetBox(sel.index, *pending_box_, "edit box");
+        Controller().SetBox(sel.index, *pending_box_, "edit box");
         pending_box_.reset();
       }
       if (ImGui::Button("Fit")) {
         ViewRay ray;
         ray.origin = camera_.Eye();
         ray.direction = (box.center - ray.origin).normalized();
-        status_ = controller_->FitSelected(ray);
+        status_ = Controller().FitSelected(ray);
       }
       ImGui::SameLine();
-      if (ImGui::Button("Duplicate")) status_ = controller_->DuplicateSelected();
+      if (ImGui::Button("Duplicate")) status_ = Controller().DuplicateSelected();
       ImGui::SameLine();
-      if (ImGui::Button("Delete")) status_ = controller_->DeleteSelected();
+      if (ImGui::Button("Delete")) status_ = Controller().DeleteSelected();
     }
     ImGui::Separator();
     if (ImGui::Button("Undo") && document_->CanUndo()) document_->Undo();
@@ -683,6 +702,7 @@ class StudioWindow {
   StudioOptions options_;
   SceneLayout layout_;
   std::unique_ptr<AnnotationDocument> document_;
+  std::future<std::unique_ptr<ScenePicker>> picker_future_;
   std::unique_ptr<ScenePicker> picker_;
   std::unique_ptr<StudioController> controller_;
   Mesh scene_mesh_;
