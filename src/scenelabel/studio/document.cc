@@ -21,10 +21,8 @@ AnnotationDocument::AnnotationDocument(const fs::path& scene)
 fs::path AnnotationDocument::AutosavePath() const { return scene_ / "annotations.autosave.json"; }
 
 void AnnotationDocument::Edit(const std::string& what, const Annotations& after, Selection selection) {
-  undo_.push_back({what, annotations_, selection_});
-  undo_generations_.push_back(generation_);
+  undo_.push_back({what, annotations_, selection_, generation_});
   redo_.clear();
-  redo_generations_.clear();
   annotations_ = after;
   selection_ = selection;
   generation_ = next_generation_++;
@@ -33,29 +31,18 @@ void AnnotationDocument::Edit(const std::string& what, const Annotations& after,
 std::string AnnotationDocument::UndoName() const { return undo_.empty() ? "" : undo_.back().what; }
 std::string AnnotationDocument::RedoName() const { return redo_.empty() ? "" : redo_.back().what; }
 
-void AnnotationDocument::Undo() {
-  if (undo_.empty()) return;
-  Step step = std::move(undo_.back());
-  undo_.pop_back();
-  redo_.push_back({step.what, annotations_, selection_});
-  redo_generations_.push_back(generation_);
+void AnnotationDocument::Restore(std::vector<Step>* from, std::vector<Step>* to) {
+  if (from->empty()) return;
+  Step step = std::move(from->back());
+  from->pop_back();
+  to->push_back({step.what, std::move(annotations_), selection_, generation_});
   annotations_ = std::move(step.state);
   selection_ = step.selection;
-  generation_ = undo_generations_.back();
-  undo_generations_.pop_back();
+  generation_ = step.generation;
 }
 
-void AnnotationDocument::Redo() {
-  if (redo_.empty()) return;
-  Step step = std::move(redo_.back());
-  redo_.pop_back();
-  undo_.push_back({step.what, annotations_, selection_});
-  undo_generations_.push_back(generation_);
-  annotations_ = std::move(step.state);
-  selection_ = step.selection;
-  generation_ = redo_generations_.back();
-  redo_generations_.pop_back();
-}
+void AnnotationDocument::Undo() { Restore(&undo_, &redo_); }
+void AnnotationDocument::Redo() { Restore(&redo_, &undo_); }
 
 void AnnotationDocument::Select(Selection s) {
   const int count = s.kind == ItemKind::kBox        ? static_cast<int>(annotations_.boxes.size())

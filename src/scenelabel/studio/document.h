@@ -66,14 +66,16 @@ class AnnotationDocument {
     std::string what;
     Annotations state;
     Selection selection;
+    long long generation = 0;  // of `state`; equal generations mean equal content
   };
+  // Pops a step from `from`, pushes the current state onto `to`, and makes the step current.
+  void Restore(std::vector<Step>* from, std::vector<Step>* to);
   std::filesystem::path scene_, path_;
   Annotations annotations_;
   DatasetMetadata metadata_;
   Selection selection_;
   std::vector<Step> undo_, redo_;
   long long generation_ = 0, saved_generation_ = 0, next_generation_ = 1;
-  std::vector<long long> undo_generations_, redo_generations_;
   double last_autosave_s_ = -1e18;
   long long autosaved_generation_ = 0;
   int current_class_ = 0;
