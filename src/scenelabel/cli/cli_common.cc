@@ -7,19 +7,6 @@
 namespace scenelabel::cli {
 namespace fs = std::filesystem;
 
-std::vector<fs::path> ScenesIn(const fs::path& path) {
-  if (!fs::is_directory(path)) throw InputError(path.string(), "", "expected a scene or dataset folder");
-  if (fs::exists(path / "frames.csv")) return {path};
-  std::vector<fs::path> scenes;
-  for (const auto& entry : fs::directory_iterator(path)) {
-    if (entry.is_directory() && fs::exists(entry.path() / "frames.csv")) scenes.push_back(entry.path());
-  }
-  std::sort(scenes.begin(), scenes.end());
-  if (scenes.empty())
-    throw InputError(path.string(), "", "expected a scene folder (with frames.csv) or a dataset of them");
-  return scenes;
-}
-
 std::vector<int> ParseFrameList(const std::string& text, const std::string& option) {
   std::vector<int> frames;
   for (const std::string& part : SplitFields(text, ',')) {

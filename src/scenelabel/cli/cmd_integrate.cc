@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "scenelabel/cli/commands.h"
+#include "scenelabel/io/scene_layout.h"
 #include "scenelabel/recon/integrate.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/log.h"

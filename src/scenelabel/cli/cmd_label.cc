@@ -3,6 +3,7 @@
 #include <string>
 
 #include "scenelabel/cli/commands.h"
+#include "scenelabel/io/scene_layout.h"
 #include "scenelabel/labels/label_scene.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/log.h"

@@ -19,10 +19,6 @@ void AddExportCommand(CLI::App& app);
 void AddPreviewCommand(CLI::App& app);
 void AddStudioCommand(CLI::App& app);
 
-// A scene folder itself (it has frames.csv), or the scene folders of a dataset, sorted; throws
-// InputError naming the path otherwise.
-std::vector<std::filesystem::path> ScenesIn(const std::filesystem::path& path);
-
 // "0-99,150,200-210" -> frame indices; throws InputError naming `option` when malformed.
 std::vector<int> ParseFrameList(const std::string& text, const std::string& option);
 

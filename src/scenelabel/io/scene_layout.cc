@@ -1,5 +1,7 @@
 #include "scenelabel/io/scene_layout.h"
 
+#include <algorithm>
+
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/util/error.h"
 
@@ -60,6 +62,19 @@ void WriteCaptureInfo(const std::filesystem::path& path, const CaptureInfo& info
   json["every"] = info.every;
   json["confidence_threshold"] = info.confidence_threshold;
   WriteJsonFile(path, json);
+}
+
+std::vector<std::filesystem::path> ScenesIn(const std::filesystem::path& path) {
+  if (!std::filesystem::is_directory(path)) throw InputError(path.string(), "", "expected a scene or dataset folder");
+  if (std::filesystem::exists(path / "frames.csv")) return {path};
+  std::vector<std::filesystem::path> scenes;
+  for (const auto& entry : std::filesystem::directory_iterator(path)) {
+    if (entry.is_directory() && std::filesystem::exists(entry.path() / "frames.csv")) scenes.push_back(entry.path());
+  }
+  std::sort(scenes.begin(), scenes.end());
+  if (scenes.empty())
+    throw InputError(path.string(), "", "expected a scene folder (with frames.csv) or a dataset of them");
+  return scenes;
 }
 
 }  // namespace scenelabel

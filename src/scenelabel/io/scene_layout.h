@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 namespace scenelabel {
 
@@ -37,6 +38,10 @@ struct SceneLayout {
   std::filesystem::path GroundTruthDir() const { return root / "ground_truth"; }
   std::filesystem::path GroundTruthFrames() const { return GroundTruthDir() / "frames.csv"; }
 };
+
+// A scene folder itself (it has frames.csv), or the scene folders of a dataset, sorted; throws
+// InputError naming the path otherwise.
+std::vector<std::filesystem::path> ScenesIn(const std::filesystem::path& path);
 
 // capture.json: how a scene was imported, so later stages know what the poses in frames.csv are.
 enum class PoseSource { kOdometry, kGroundTruth, kNone };

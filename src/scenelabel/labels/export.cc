@@ -99,16 +99,7 @@ struct FrameOut {
 };
 
 std::vector<fs::path> LabelledScenes(const fs::path& dataset) {
-  if (!fs::is_directory(dataset)) throw InputError(dataset.string(), "", "expected a dataset or scene folder");
-  std::vector<fs::path> scenes;
-  if (fs::exists(dataset / "frames.csv")) {
-    scenes.push_back(dataset);
-  } else {
-    for (const auto& e : fs::directory_iterator(dataset))
-      if (e.is_directory() && fs::exists(e.path() / "frames.csv")) scenes.push_back(e.path());
-    std::sort(scenes.begin(), scenes.end());
-  }
-  if (scenes.empty()) throw InputError(dataset.string(), "", "expected scene folders (with frames.csv)");
+  const std::vector<fs::path> scenes = ScenesIn(dataset);
   for (const fs::path& s : scenes) {
     if (!fs::exists(s / "labels" / "instances.json"))
       throw InputError((s / "labels").string(), "", "expected the labels of `scenelabel label`; run it first");
@@ -239,10 +230,7 @@ ExportResult ExportDataset(const fs::path& dataset, const ExportOptions& options
     if (report.contains("frames") && report["frames"].contains("dropped_frames")) {
       for (const auto& d : report["frames"]["dropped_frames"]) in.skipped.push_back(d);
     }
-    std::vector<std::string> stems;
-    for (const auto& e : fs::directory_iterator(in.root / "labels" / "instance"))
-      if (e.path().extension() == ".png") stems.push_back(e.path().stem().string());
-    std::sort(stems.begin(), stems.end());
+    const std::vector<std::string> stems = LabelledStems(in.root / "labels");
     for (size_t j = 0; j < stems.size(); j += options.every) in.stems.push_back(stems[j]);
     const fs::path metadata_path = FindMetadata(in.root);
     if (!metadata_path.empty() && !have_metadata) {

@@ -13,6 +13,7 @@
 #include "scenelabel/io/image_io.h"
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/labels/frame_labeler.h"
+#include "scenelabel/labels/label_files.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/text.h"
 
@@ -129,10 +130,7 @@ LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& op
       instances[RequireInt(RequireField(item, "value", instances_json), "value", instances_json)] = inst;
     }
   }
-  std::vector<std::string> stems;
-  for (const auto& e : fs::directory_iterator(labels / "instance"))
-    if (e.path().extension() == ".png") stems.push_back(e.path().stem().string());
-  std::sort(stems.begin(), stems.end());
+  const std::vector<std::string> stems = LabelledStems(labels);
   if (stems.empty()) throw InputError((labels / "instance").string(), "", "expected instance PNGs");
   const fs::path gt_dir = options.gt_instances.empty() ? options.labelme : options.gt_instances;
   if (!fs::is_directory(gt_dir)) throw InputError(gt_dir.string(), "", "expected a folder of ground truth");

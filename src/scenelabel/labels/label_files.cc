@@ -1,5 +1,6 @@
 #include "scenelabel/labels/label_files.h"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -95,6 +96,16 @@ void WriteInstancesJson(const fs::path& path, const Annotations& annotations,
                          {"annotation_index", k}});
   }
   WriteFileAtomic(path, nlohmann::json({{"instances", instances}}).dump(2) + "\n");
+}
+
+std::vector<std::string> LabelledStems(const fs::path& labels_dir) {
+  const fs::path dir = labels_dir / "instance";
+  if (!fs::is_directory(dir)) throw InputError(dir.string(), "", "expected the labels of `scenelabel label`");
+  std::vector<std::string> stems;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".png") stems.push_back(e.path().stem().string());
+  std::sort(stems.begin(), stems.end());
+  return stems;
 }
 
 std::vector<Bbox2dRow> ReadBbox2dCsv(const fs::path& path) {

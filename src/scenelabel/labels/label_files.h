@@ -30,6 +30,9 @@ void WriteFrameLabelFiles(const std::filesystem::path& labels_dir, const std::st
 void WriteInstancesJson(const std::filesystem::path& path, const Annotations& annotations,
                         const DatasetMetadata& metadata);
 
+// The frame stems of a labels folder (its instance/*.png), sorted.
+std::vector<std::string> LabelledStems(const std::filesystem::path& labels_dir);
+
 // One row of bbox_2d/<stem>.csv, read back (for tests, eval and export).
 struct Bbox2dRow {
   int instance = 0;

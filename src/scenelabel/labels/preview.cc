@@ -111,10 +111,7 @@ PreviewResult PreviewScene(const fs::path& scene, const PreviewOptions& options)
   std::map<int, std::string> names;
   const nlohmann::json instances = ReadJsonFile(labels / "instances.json");
   for (const auto& item : instances.at("instances")) names[item.value("class_id", 0)] = item.value("class_name", "");
-  std::vector<std::string> stems;
-  for (const auto& e : fs::directory_iterator(labels / "instance"))
-    if (e.path().extension() == ".png") stems.push_back(e.path().stem().string());
-  std::sort(stems.begin(), stems.end());
+  std::vector<std::string> stems = LabelledStems(labels);
   if (!options.frames.empty()) {
     std::set<int> wanted(options.frames.begin(), options.frames.end());
     std::vector<std::string> kept;
