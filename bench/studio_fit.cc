@@ -10,7 +10,7 @@
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/io/poses.h"
-#include "scenelabel/labels/label_scene.h"
+#include "scenelabel/io/scene_layout.h"
 #include "scenelabel/studio/box_tools.h"
 
 using namespace scenelabel;
@@ -24,10 +24,11 @@ int main(int argc, char** argv) {
   std::map<std::string, std::vector<double>> by_class;
   for (int s = 1; s < argc; ++s) {
     const fs::path scene = argv[s];
-    const ScenePicker picker(ReadMesh(scene / "scene" / "integrated.ply"));
-    const Annotations truth = ReadAnnotations(scene / "ground_truth" / "boxes.json");
-    const DatasetMetadata metadata = ReadMetadata(FindMetadata(scene));
-    const std::vector<Rigid3d> poses = ReadTrajectoryLog(scene / "scene" / "trajectory.log");
+    const SceneLayout layout(scene);
+    const ScenePicker picker(ReadMesh(layout.IntegratedMesh()));
+    const Annotations truth = ReadAnnotations(layout.GroundTruth().Boxes());
+    const DatasetMetadata metadata = ReadMetadata(layout.FindMetadata());
+    const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
     for (size_t k = 0; k < truth.boxes.size(); ++k) {
       const OrientedBox& t = truth.boxes[k].box;
       const Eigen::Vector3d aim = t.center + t.rotation * Eigen::Vector3d(0, 0.25 * t.dimensions.y(), 0);

@@ -1,5 +1,5 @@
 # Layers, each linking only the ones below it (see docs/architecture.md):
-# util -> geometry -> io -> render -> {importers, recon -> labels, synth} -> cli
+# util -> geometry -> io -> render -> {importers, recon -> labels, synth, export} -> cli
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(io)
@@ -7,6 +7,7 @@ add_subdirectory(render)
 add_subdirectory(importers)
 add_subdirectory(recon)
 add_subdirectory(labels)
+add_subdirectory(export)
 add_subdirectory(synth)
 add_subdirectory(studio)
 add_subdirectory(cli)

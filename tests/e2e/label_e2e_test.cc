@@ -253,6 +253,70 @@ TEST_F(LabelE2E, YoloAndBopFollowTheirSpecs) {
   EXPECT_GT(i0["visib_fract"].get<double>(), 0.0);
   EXPECT_LE(i0["visib_fract"].get<double>(), 1.0);
   EXPECT_TRUE(fs::exists(dir / "mask_visib" / "000020_000000.png"));
+  // BOP is complete: each object's model (mm, box frame) with its models_info, depth at the colour
+  // size, and whole-object masks that hold the visible ones.
+  const nlohmann::json models = ReadJson(bop / "models" / "models_info.json");
+  const int obj = gt["20"][0]["obj_id"].get<int>();
+  const nlohmann::json& model = models[std::to_string(obj)];
+  EXPECT_TRUE(fs::exists(bop / "models" / ("obj_" + FrameStem(obj) + ".ply")));
+  const double dims_mm = gt["20"][0]["box_dimensions_mm"][0].get<double>();
+  EXPECT_GT(model["diameter"].get<double>(), 0.3 * dims_mm);
+  EXPECT_LE(model["size_x"].get<double>(), dims_mm + 1.0);
+  EXPECT_GE(model["min_x"].get<double>(), -0.5 * dims_mm - 1.0);
+  const cv::Mat depth = ReadDepthPng(dir / "depth" / "000020.png", 320, 240);
+  EXPECT_GT(cv::countNonZero(depth), 320 * 240 / 2);
+  EXPECT_EQ(camera["20"]["depth_scale"], 1.0);
+  for (size_t g = 0; g < gt["20"].size(); ++g) {
+    const std::string name = "000020_" + FrameStem(static_cast<int>(g)) + ".png";
+    const cv::Mat visib = ReadGrayPng(dir / "mask_visib" / name, 320, 240);
+    const cv::Mat whole = ReadGrayPng(dir / "mask" / name, 320, 240);
+    const int visible = cv::countNonZero(visib);
+    EXPECT_GE(cv::countNonZero(whole), visible) << name;
+    EXPECT_GE(cv::countNonZero(visib & whole), 0.95 * visible) << name;
+    EXPECT_GE(info["20"][g]["px_count_all"].get<int>(), info["20"][g]["px_count_visib"].get<int>());
+  }
+}
+
+TEST_F(LabelE2E, YoloPoseKeypointsAndAMovedDatasetExportsTheSame) {
+  const fs::path scene = CopyScene("kp");
+  nlohmann::json a = ReadJson(scene / "annotations.json");
+  for (int b = 0; b < 2; ++b) {
+    const auto& box = a["bounding_boxes"][b];
+    a["keypoints"].push_back({{"class_id", box["class_id"]}, {"position", box["position"]}});
+  }
+  testing::WriteText(scene / "annotations.json", a.dump());
+  ASSERT_EQ(RunCli({"label", scene.string(), "--every", "20", "--no-refine", "-q"}).exit_code, 0);
+  const nlohmann::json report = ReadJson(scene / "labels" / "label_report.json");
+  EXPECT_EQ(report["annotations"], "annotations.json");
+  const fs::path pose = work_.path() / "pose";
+  const CliResult r = RunCli({"export", scene.string(), "--format", "yolo-pose", "--out", pose.string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadTextFile(pose / "dataset.yaml").find("\nkpt_shape: [1, 3]\n"), std::string::npos);
+  int with_keypoint = 0;
+  for (const auto& e : fs::directory_iterator(pose / "labels" / "train")) {
+    for (const std::string& line : SplitLines(ReadTextFile(e.path()))) {
+      if (line.empty()) continue;
+      const std::vector<std::string> f = SplitWhitespace(line);
+      ASSERT_EQ(f.size(), 5u + 3u) << line;  // class, box, one keypoint (x y v)
+      const int v = static_cast<int>(*ParseInt(f[7]));
+      EXPECT_TRUE(v == 0 || v == 1 || v == 2) << line;
+      if (v > 0) ++with_keypoint;
+      for (int k = 5; k < 7; ++k) EXPECT_LE(*ParseDouble(f[k]), 1.0);
+    }
+  }
+  EXPECT_GT(with_keypoint, 0);
+  // A scene without keypoints has nothing for yolo-pose.
+  testing::ExpectInputError(RunCli({"export", Scene().string(), "--format", "yolo-pose", "--out",
+                                    (work_.path() / "none").string()}),
+                            "instances.json", "keypoints");
+  EXPECT_FALSE(fs::exists(work_.path() / "none"));
+  // The dataset moved to another folder exports the same files.
+  const fs::path before = work_.path() / "before", after = work_.path() / "after";
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "coco", "--out", before.string(), "-q"}).exit_code, 0);
+  fs::rename(work_.path() / "ds", work_.path() / "moved");
+  ASSERT_EQ(RunCli({"export", (work_.path() / "moved" / "kp").string(), "--format", "coco", "--out", after.string(), "-q"}).exit_code, 0);
+  EXPECT_EQ(ReadTextFile(before / "annotations" / "instances_train.json"),
+            ReadTextFile(after / "annotations" / "instances_train.json"));
 }
 
 TEST_F(LabelE2E, SemanticExportAndSplitsAndReport) {

@@ -46,16 +46,20 @@ void AddTrajectory(CLI::App* eval) {
       return v ? *v * scale : -1.0;
     };
     if (args->json) {
-      std::printf(
-          "{\"matched\": %d, \"association\": \"%s\", \"ate_rmse_m\": %.6f, \"ate_mean_m\": "
-          "%.6f, \"ate_max_m\": %.6f, \"ate_rigid_rmse_m\": %.6f, \"ate_sim_rmse_m\": %.6f, "
-          "\"sim_scale\": %.6f, \"path_length_m\": %.4f, \"rpe_trans_per_m\": %.6f, "
-          "\"rpe_rot_deg_per_m\": %.6f, \"rpe_trans_m_per_s\": %.6f, \"rpe_rot_deg_per_s\": "
-          "%.6f}\n",
-          m.matched, m.association.c_str(), m.ate_rmse_m, m.ate_mean_m, m.ate_max_m,
-          m.ate_rigid_rmse_m, m.ate_sim_rmse_m, m.sim_scale, m.path_length_m,
-          opt(m.rpe_trans_per_m, 1), opt(m.rpe_rot_deg_per_m, 1), opt(m.rpe_trans_m_per_s, 1),
-          opt(m.rpe_rot_deg_per_s, 1));
+      const nlohmann::json j = {{"matched", m.matched},
+                                {"association", m.association},
+                                {"ate_rmse_m", m.ate_rmse_m},
+                                {"ate_mean_m", m.ate_mean_m},
+                                {"ate_max_m", m.ate_max_m},
+                                {"ate_rigid_rmse_m", m.ate_rigid_rmse_m},
+                                {"ate_sim_rmse_m", m.ate_sim_rmse_m},
+                                {"sim_scale", m.sim_scale},
+                                {"path_length_m", m.path_length_m},
+                                {"rpe_trans_per_m", opt(m.rpe_trans_per_m, 1)},
+                                {"rpe_rot_deg_per_m", opt(m.rpe_rot_deg_per_m, 1)},
+                                {"rpe_trans_m_per_s", opt(m.rpe_trans_m_per_s, 1)},
+                                {"rpe_rot_deg_per_s", opt(m.rpe_rot_deg_per_s, 1)}};
+      std::printf("%s\n", j.dump().c_str());
       return;
     }
     std::printf("poses matched      %d (by %s), ground-truth path %.2f m\n", m.matched,

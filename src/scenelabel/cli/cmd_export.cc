@@ -3,7 +3,8 @@
 #include <string>
 
 #include "scenelabel/cli/commands.h"
-#include "scenelabel/labels/export.h"
+#include "scenelabel/export/export.h"
+#include "scenelabel/export/registry.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/log.h"
 #include "scenelabel/util/text.h"
@@ -18,9 +19,11 @@ void AddExportCommand(CLI::App& app) {
   auto args = std::make_shared<Args>();
   ExportOptions& o = args->options;
   CLI::App* cmd = app.add_subcommand(
-      "export", "Write a labelled dataset as COCO, YOLO, YOLO segmentation, BOP or semantic PNGs");
+      "export", "Write a labelled dataset as COCO, YOLO (boxes, polygons, keypoints), BOP or semantic PNGs");
   cmd->add_option("dataset", args->dataset, "A dataset folder of labelled scenes, or one scene")->required();
-  cmd->add_option("--format", args->format, "coco | yolo | yolo-seg | bop | semantic")->required();
+  std::string formats;
+  for (const ExportFormatInfo& f : ExportFormats()) formats += "\n  " + f.name + ": " + f.description;
+  cmd->add_option("--format", args->format, "One of:" + formats)->required();
   cmd->add_option("--out", args->out, "Output folder (must be empty or absent)")->required();
   cmd->add_option("--val", args->val, "Scenes for the val split, by folder name: a,b,...");
   cmd->add_option("--val-fraction", o.val_fraction, "Else put this fraction of the scenes in val")
@@ -32,11 +35,11 @@ void AddExportCommand(CLI::App& app) {
   cmd->add_flag("--overwrite", o.overwrite, "Replace a non-empty output folder");
   cmd->callback([args]() {
     ExportOptions options = args->options;
-    options.format = ParseExportFormat(args->format);
+    options.format = args->format;
     options.out = args->out;
     if (!args->val.empty())
       for (const std::string& v : SplitFields(args->val, ',')) options.val_scenes.push_back(v);
-    const ExportResult r = ExportDataset(args->dataset, options);
+    const ExportResult r = ExportLabelledDataset(args->dataset, options);
     char line[512];
     std::snprintf(line, sizeof(line),
                   "exported %s: %d scenes, %d images, %lld objects (%lld below the visible "

@@ -6,6 +6,8 @@
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/io/camera_intrinsics.h"
 #include "scenelabel/io/json_util.h"
+#include "scenelabel/io/label_files.h"
+#include "scenelabel/io/reports.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/io/stray_capture.h"
@@ -276,6 +278,60 @@ TEST(CaptureInfo, RoundTrip) {
   EXPECT_EQ(back.source_format, "tum");
   EXPECT_EQ(back.pose_source, PoseSource::kGroundTruth);
   EXPECT_EQ(back.every, 3);
+}
+
+TEST(Json, NumberTooLargeForADoubleNamesTheFile) {
+  TempDir dir;
+  const fs::path p = dir / "metadata.json";
+  WriteText(p, R"({"classes": [{"id": 0, "name": "box", "size": [1e400, 1, 1]}]})");
+  ExpectInputError([&] { ReadMetadata(p); }, p, "out of range");
+  const fs::path a = dir / "annotations.json";
+  WriteText(a, R"({"bounding_boxes": [{"position": [1e400, 0, 0]}]})");
+  ExpectInputError([&] { ReadAnnotations(a); }, a, "out of range");
+}
+
+TEST(ScenesIn, LeftoverStagingFoldersAreNotScenes) {
+  TempDir dir;
+  for (const char* name : {"a", ".a.partial-12-34", ".b.old-5-6", "b"}) {
+    fs::create_directories(dir / name);
+    WriteText(dir / name / "frames.csv", "");
+  }
+  const std::vector<fs::path> scenes = ScenesIn(dir.path());
+  ASSERT_EQ(scenes.size(), 2u);
+  EXPECT_EQ(scenes[0].filename(), "a");
+  EXPECT_EQ(scenes[1].filename(), "b");
+}
+
+TEST(Reports, MalformedIntegrateReportNamesItselfInsteadOfDroppingTheFilter) {
+  TempDir dir;
+  const fs::path p = dir / "integrate_report.json";
+  EXPECT_TRUE(ReadFrameFitness(p, 3).empty());  // no report: no filter
+  WriteText(p, R"({"per_frame": [{"used": true, "fitness": 0.9}, {"used": false}, {}]})");
+  const std::vector<double> f = ReadFrameFitness(p, 3);
+  ASSERT_EQ(f.size(), 3u);
+  EXPECT_EQ(f[0], 0.9);
+  EXPECT_EQ(f[1], -1.0);
+  EXPECT_EQ(f[2], 1.0);
+  ExpectInputError([&] { ReadFrameFitness(p, 4); }, p, "4 entries");
+  WriteText(p, R"({"frames": 3})");
+  ExpectInputError([&] { ReadFrameFitness(p, 3); }, p, "per_frame");
+  WriteText(p, R"({"per_frame": [{"fitness": "high"}]})");
+  ExpectInputError([&] { ReadFrameFitness(p, 1); }, p, "fitness");
+}
+
+TEST(LabelFiles, MalformedRowsNameFileAndLine) {
+  TempDir dir;
+  const fs::path p = dir / "000001.csv";
+  WriteText(p, Bbox3dHeader() + "\n0,1,nan,0,1,0,0,0,1,1,1,1" + std::string(16, ',') + "\n");
+  ExpectInputError([&] { ReadBbox3dCsv(p); }, p, "line 2");
+  WriteText(p, Bbox3dHeader() + "\n99999999999,1,0,0,1,0,0,0,1,1,1,1" + std::string(16, ',') + "\n");
+  ExpectInputError([&] { ReadBbox3dCsv(p); }, p, "instance");
+  WriteText(p, Bbox3dHeader() + "\n0,1,0,0,1,0,0,0,0,1,1,1" + std::string(16, ',') + "\n");
+  ExpectInputError([&] { ReadBbox3dCsv(p); }, p, "quaternion");
+  fs::create_directories(dir / "labels" / "instance");
+  WriteText(dir / "labels" / "instance" / "frame.png", "");
+  ExpectInputError([&] { LabelledFrames(dir / "labels"); }, dir / "labels" / "instance" / "frame.png",
+                   "frame number");
 }
 
 }  // namespace

@@ -15,6 +15,11 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(path.string(), "byte " + std::to_string(e.byte),
                      "expected valid JSON, got a syntax error");
+  } catch (const nlohmann::json::out_of_range&) {
+    // nlohmann reports a number beyond double's range (1e400) as out_of_range 406.
+    throw InputError(path.string(), "", "expected numbers a double can hold, got one out of range");
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path.string(), "", std::string("expected valid JSON: ") + e.what());
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/util/error.h"
+#include "scenelabel/util/text.h"
 
 namespace scenelabel {
 
@@ -64,12 +65,44 @@ void WriteCaptureInfo(const std::filesystem::path& path, const CaptureInfo& info
   WriteJsonFile(path, json);
 }
 
+std::filesystem::path LabelsLayout::ObjectMesh(int instance) const {
+  return ObjectsDir() / (FrameStem(instance) + ".ply");
+}
+
+std::vector<std::filesystem::path> LabelsLayout::FrameDirs(bool with_rectangles) const {
+  std::vector<std::filesystem::path> dirs = {InstanceDir(), SemanticDir(), Bbox2dDir(),
+                                             Bbox3dDir(), KeypointsDir()};
+  if (with_rectangles) dirs.push_back(RectanglesDir());
+  return dirs;
+}
+
+std::filesystem::path DatasetMetadataPath(const std::filesystem::path& dataset) {
+  return dataset / "metadata.json";
+}
+
+std::filesystem::path SceneLayout::FindMetadata() const {
+  namespace fs = std::filesystem;
+  if (fs::exists(DatasetMetadataPath(root))) return DatasetMetadataPath(root);
+  const fs::path parent = fs::absolute(root).lexically_normal().parent_path();
+  const fs::path dataset = root.filename().empty() ? parent.parent_path() : parent;
+  if (fs::exists(DatasetMetadataPath(dataset))) return DatasetMetadataPath(dataset);
+  return {};
+}
+
+std::string SceneLayout::Name() const {
+  const std::filesystem::path normal = std::filesystem::absolute(root).lexically_normal();
+  return normal.filename().empty() ? normal.parent_path().filename().string()
+                                   : normal.filename().string();
+}
+
 std::vector<std::filesystem::path> ScenesIn(const std::filesystem::path& path) {
   if (!std::filesystem::is_directory(path)) throw InputError(path.string(), "", "expected a scene or dataset folder");
-  if (std::filesystem::exists(path / "frames.csv")) return {path};
+  if (std::filesystem::exists(SceneLayout(path).FramesCsv())) return {path};
   std::vector<std::filesystem::path> scenes;
   for (const auto& entry : std::filesystem::directory_iterator(path)) {
-    if (entry.is_directory() && std::filesystem::exists(entry.path() / "frames.csv")) scenes.push_back(entry.path());
+    const bool hidden = entry.path().filename().string().rfind('.', 0) == 0;
+    if (!hidden && entry.is_directory() && std::filesystem::exists(SceneLayout(entry.path()).FramesCsv()))
+      scenes.push_back(entry.path());
   }
   std::sort(scenes.begin(), scenes.end());
   if (scenes.empty())

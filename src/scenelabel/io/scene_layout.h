@@ -8,6 +8,74 @@
 
 namespace scenelabel {
 
+// The files of a labels folder (FORMATS.md §4), where `label` writes them: at the final place
+// (<scene>/labels) or in its staging folder.
+struct LabelsLayout {
+  std::filesystem::path root;
+
+  explicit LabelsLayout(std::filesystem::path labels_root) : root(std::move(labels_root)) {}
+
+  std::filesystem::path InstanceDir() const { return root / "instance"; }
+  std::filesystem::path SemanticDir() const { return root / "semantic"; }
+  std::filesystem::path Bbox2dDir() const { return root / "bbox_2d"; }
+  std::filesystem::path Bbox3dDir() const { return root / "bbox_3d"; }
+  std::filesystem::path KeypointsDir() const { return root / "keypoints"; }
+  std::filesystem::path RectanglesDir() const { return root / "rectangles"; }
+  // Each box's own label geometry (its triangles, in the box frame, metres): <instance>.ply.
+  std::filesystem::path ObjectsDir() const { return root / "objects"; }
+  std::filesystem::path InstancePng(const std::string& stem) const {
+    return InstanceDir() / (stem + ".png");
+  }
+  std::filesystem::path SemanticPng(const std::string& stem) const {
+    return SemanticDir() / (stem + ".png");
+  }
+  std::filesystem::path Bbox2dCsv(const std::string& stem) const {
+    return Bbox2dDir() / (stem + ".csv");
+  }
+  std::filesystem::path Bbox3dCsv(const std::string& stem) const {
+    return Bbox3dDir() / (stem + ".csv");
+  }
+  std::filesystem::path KeypointsCsv(const std::string& stem) const {
+    return KeypointsDir() / (stem + ".csv");
+  }
+  std::filesystem::path RectanglesCsv(const std::string& stem) const {
+    return RectanglesDir() / (stem + ".csv");
+  }
+  std::filesystem::path ObjectMesh(int instance) const;
+  std::filesystem::path InstancesJson() const { return root / "instances.json"; }
+  std::filesystem::path Report() const { return root / "label_report.json"; }
+  // The per-frame sub-folders `label` creates (rectangles/ only when there are rectangles).
+  std::vector<std::filesystem::path> FrameDirs(bool with_rectangles) const;
+};
+
+// The outputs of `integrate` in <scene>/scene (or its staging folder).
+struct ReconLayout {
+  std::filesystem::path root;
+
+  explicit ReconLayout(std::filesystem::path scene_dir) : root(std::move(scene_dir)) {}
+
+  std::filesystem::path TrajectoryLog() const { return root / "trajectory.log"; }
+  std::filesystem::path IntegratedMesh() const { return root / "integrated.ply"; }
+  std::filesystem::path Cloud() const { return root / "cloud.ply"; }
+  std::filesystem::path Report() const { return root / "integrate_report.json"; }
+};
+
+// Ground truth that came with the input (TUM/7-Scenes poses) or from `synth`: <root>/ground_truth.
+struct GroundTruthLayout {
+  std::filesystem::path root;
+
+  explicit GroundTruthLayout(std::filesystem::path dir) : root(std::move(dir)) {}
+
+  std::filesystem::path Frames() const { return root / "frames.csv"; }
+  std::filesystem::path SceneMesh() const { return root / "scene.ply"; }
+  std::filesystem::path Boxes() const { return root / "boxes.json"; }
+  std::filesystem::path SynthInfo() const { return root / "synth.json"; }
+  std::filesystem::path InstanceDir() const { return root / "instance"; }
+  std::filesystem::path InstancePng(const std::string& stem) const {
+    return InstanceDir() / (stem + ".png");
+  }
+};
+
 struct SceneLayout {
   std::filesystem::path root;
 
@@ -29,18 +97,30 @@ struct SceneLayout {
   std::filesystem::path Intrinsics() const { return root / "camera_intrinsics.json"; }
   std::filesystem::path CaptureInfo() const { return root / "capture.json"; }
   std::filesystem::path SceneDir() const { return root / "scene"; }
-  std::filesystem::path TrajectoryLog() const { return SceneDir() / "trajectory.log"; }
-  std::filesystem::path IntegratedMesh() const { return SceneDir() / "integrated.ply"; }
-  std::filesystem::path Cloud() const { return SceneDir() / "cloud.ply"; }
+  ReconLayout Recon() const { return ReconLayout(SceneDir()); }
+  std::filesystem::path TrajectoryLog() const { return Recon().TrajectoryLog(); }
+  std::filesystem::path IntegratedMesh() const { return Recon().IntegratedMesh(); }
+  std::filesystem::path Cloud() const { return Recon().Cloud(); }
+  std::filesystem::path IntegrateReport() const { return Recon().Report(); }
   std::filesystem::path Annotations() const { return root / "annotations.json"; }
   std::filesystem::path LabelsDir() const { return root / "labels"; }
-  // Ground truth that came with the input (TUM/7-Scenes poses) or from `synth`.
+  LabelsLayout Labels() const { return LabelsLayout(LabelsDir()); }
   std::filesystem::path GroundTruthDir() const { return root / "ground_truth"; }
-  std::filesystem::path GroundTruthFrames() const { return GroundTruthDir() / "frames.csv"; }
+  GroundTruthLayout GroundTruth() const { return GroundTruthLayout(GroundTruthDir()); }
+  std::filesystem::path GroundTruthFrames() const { return GroundTruth().Frames(); }
+  // The metadata.json that belongs to the scene: <scene>/metadata.json, else the dataset's
+  // beside the scene folder. Empty when there is none.
+  std::filesystem::path FindMetadata() const;
+  // A scene's name: its folder's name.
+  std::string Name() const;
 };
 
+// metadata.json of a dataset folder (the file `import` writes beside its scenes).
+std::filesystem::path DatasetMetadataPath(const std::filesystem::path& dataset);
+
 // A scene folder itself (it has frames.csv), or the scene folders of a dataset, sorted; throws
-// InputError naming the path otherwise.
+// InputError naming the path otherwise. Hidden folders (a staged `.name.partial-*` left by a
+// killed run, or a replaced `.name.old-*`) are never scenes.
 std::vector<std::filesystem::path> ScenesIn(const std::filesystem::path& path);
 
 // capture.json: how a scene was imported, so later stages know what the poses in frames.csv are.

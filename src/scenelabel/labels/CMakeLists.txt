@@ -1,6 +1,6 @@
 scenelabel_library(labels
   SOURCES frame_labeler.cc label_files.cc object_geometry.cc label_scene.cc label_eval.cc
-          coco_rle.cc export.cc preview.cc
+          preview.cc
   DEPS scenelabel_render scenelabel_recon scenelabel_io opencv_core
   PRIVATE_DEPS opencv_imgcodecs opencv_imgproc
                TBB::tbb)

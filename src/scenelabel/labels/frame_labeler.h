@@ -19,17 +19,11 @@
 
 #include "scenelabel/geometry/mesh.h"
 #include "scenelabel/geometry/pinhole_camera.h"
+#include "scenelabel/geometry/pixel_box.h"
 #include "scenelabel/geometry/rigid3d.h"
 #include "scenelabel/io/annotations.h"
 
 namespace scenelabel {
-
-// Pixel bounds, max exclusive; empty when x_max <= x_min.
-struct PixelBox {
-  int x_min = 0, y_min = 0, x_max = 0, y_max = 0;
-  bool Empty() const { return x_max <= x_min || y_max <= y_min; }
-  long long Area() const { return Empty() ? 0 : 1LL * (x_max - x_min) * (y_max - y_min); }
-};
 
 struct BoxLabel {
   int instance = 0;  // index in annotations.boxes

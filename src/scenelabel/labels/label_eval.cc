@@ -13,7 +13,8 @@
 #include "scenelabel/io/image_io.h"
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/labels/frame_labeler.h"
-#include "scenelabel/labels/label_files.h"
+#include "scenelabel/io/label_files.h"
+#include "scenelabel/io/scene_layout.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/text.h"
 
@@ -114,24 +115,17 @@ void MeanStd(const std::vector<double>& v, double* mean, double* std_dev) {
 LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& options) {
   if (options.gt_instances.empty() == options.labelme.empty())
     throw InputError("--gt/--labelme", "", "expected exactly one ground truth");
-  const fs::path labels = scene / "labels";
-  const fs::path instances_json = labels / "instances.json";
-  if (!fs::exists(instances_json))
-    throw InputError(instances_json.string(), "", "expected the labels of `scenelabel label`; run it first");
+  const LabelsLayout labels = SceneLayout(scene).Labels();
   std::map<int, Instance> instances;
-  {
-    const nlohmann::json j = ReadJsonFile(instances_json);
-    if (!j.contains("instances") || !j["instances"].is_array())
-      throw InputError(instances_json.string(), "instances", "expected an array");
-    for (const auto& item : j["instances"]) {
-      Instance inst;
-      inst.class_id = RequireInt(RequireField(item, "class_id", instances_json), "class_id", instances_json);
-      inst.name = item.value("class_name", "");
-      instances[RequireInt(RequireField(item, "value", instances_json), "value", instances_json)] = inst;
-    }
+  for (const LabelInstance& item : ReadInstancesJson(labels.InstancesJson())) {
+    Instance inst;
+    inst.class_id = item.class_id;
+    inst.name = item.class_name;
+    instances[item.value] = inst;
   }
-  const std::vector<std::string> stems = LabelledStems(labels);
-  if (stems.empty()) throw InputError((labels / "instance").string(), "", "expected instance PNGs");
+  std::vector<std::string> stems;
+  for (const LabelledFrame& f : LabelledFrames(labels.root)) stems.push_back(f.stem);
+  if (stems.empty()) throw InputError(labels.InstanceDir().string(), "", "expected instance PNGs");
   const fs::path gt_dir = options.gt_instances.empty() ? options.labelme : options.gt_instances;
   if (!fs::is_directory(gt_dir)) throw InputError(gt_dir.string(), "", "expected a folder of ground truth");
   const bool labelme = !options.labelme.empty();
@@ -142,7 +136,7 @@ LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& op
   // 1. Per-frame overlaps, in parallel.
   std::vector<FrameStats> stats(stems.size());
   tbb::parallel_for(size_t{0}, stems.size(), [&](size_t f) {
-    const cv::Mat pred = ReadInstancePng(labels / "instance" / (stems[f] + ".png"), 0, 0);
+    const cv::Mat pred = ReadInstancePng(labels.InstancePng(stems[f]), 0, 0);
     cv::Mat gt;
     if (!labelme) {
       gt = ReadInstancePng(gt_dir / (stems[f] + ".png"), pred.cols, pred.rows);

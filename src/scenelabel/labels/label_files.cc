@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "scenelabel/io/image_io.h"
+#include "scenelabel/io/ply_io.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
 #include "scenelabel/util/text.h"
@@ -14,16 +15,10 @@
 namespace scenelabel {
 namespace fs = std::filesystem;
 
-std::string Bbox3dHeader() {
-  std::string h = "instance,class_id,x,y,z,qx,qy,qz,qw,dx,dy,dz";
-  for (int c = 0; c < 8; ++c) h += ",u" + std::to_string(c) + ",v" + std::to_string(c);
-  return h;
-}
-
-void WriteFrameLabelFiles(const fs::path& dir, const std::string& stem, const FrameLabels& labels,
-                          const Annotations& annotations) {
+void WriteFrameLabelFiles(const LabelsLayout& dir, const std::string& stem,
+                          const FrameLabels& labels, const Annotations& annotations) {
   SL_CHECK(labels.instance.type() == CV_16UC1);
-  WriteLabelPng(dir / "instance" / (stem + ".png"), labels.instance);
+  WriteLabelPng(dir.InstancePng(stem), labels.instance);
   cv::Mat semantic(labels.instance.size(), CV_8UC1, cv::Scalar(0));
   for (int row = 0; row < semantic.rows; ++row) {
     const uint16_t* in = labels.instance.ptr<uint16_t>(row);
@@ -34,7 +29,7 @@ void WriteFrameLabelFiles(const fs::path& dir, const std::string& stem, const Fr
       out[col] = static_cast<uint8_t>(std::min(255, class_id + 1));
     }
   }
-  WriteLabelPng(dir / "semantic" / (stem + ".png"), semantic);
+  WriteLabelPng(dir.SemanticPng(stem), semantic);
 
   std::ostringstream b2, b3, kp;
   b2 << kBbox2dHeader << "\n";
@@ -77,15 +72,31 @@ void WriteFrameLabelFiles(const fs::path& dir, const std::string& stem, const Fr
         rc << ',' << FormatDouble(c.x()) << ',' << FormatDouble(c.y());
       rc << "\n";
     }
-    WriteTextFile(dir / "rectangles" / (stem + ".csv"), rc.str());
+    WriteTextFile(dir.RectanglesCsv(stem), rc.str());
   }
-  WriteTextFile(dir / "bbox_2d" / (stem + ".csv"), b2.str());
-  WriteTextFile(dir / "bbox_3d" / (stem + ".csv"), b3.str());
-  WriteTextFile(dir / "keypoints" / (stem + ".csv"), kp.str());
+  WriteTextFile(dir.Bbox2dCsv(stem), b2.str());
+  WriteTextFile(dir.Bbox3dCsv(stem), b3.str());
+  WriteTextFile(dir.KeypointsCsv(stem), kp.str());
+}
+
+std::vector<std::vector<int>> KeypointsPerBox(const Annotations& annotations) {
+  std::vector<std::vector<int>> per_box(annotations.boxes.size());
+  for (size_t k = 0; k < annotations.keypoints.size(); ++k) {
+    int best = -1;
+    for (size_t b = 0; b < annotations.boxes.size(); ++b) {
+      const OrientedBox& box = annotations.boxes[b].box;
+      if (box.Contains(annotations.keypoints[k].position) &&
+          (best < 0 || box.Volume() < annotations.boxes[best].box.Volume()))
+        best = static_cast<int>(b);
+    }
+    if (best >= 0) per_box[best].push_back(static_cast<int>(k));
+  }
+  return per_box;
 }
 
 void WriteInstancesJson(const fs::path& path, const Annotations& annotations,
                         const DatasetMetadata& metadata) {
+  const std::vector<std::vector<int>> keypoints = KeypointsPerBox(annotations);
   nlohmann::json instances = nlohmann::json::array();
   for (size_t k = 0; k < annotations.boxes.size(); ++k) {
     const int class_id = annotations.boxes[k].class_id;
@@ -93,124 +104,35 @@ void WriteInstancesJson(const fs::path& path, const Annotations& annotations,
     instances.push_back({{"value", k + 1},
                          {"class_id", class_id},
                          {"class_name", info ? info->name : ""},
-                         {"annotation_index", k}});
+                         {"annotation_index", k},
+                         {"keypoints", keypoints[k]}});
   }
   WriteFileAtomic(path, nlohmann::json({{"instances", instances}}).dump(2) + "\n");
 }
 
-std::vector<std::string> LabelledStems(const fs::path& labels_dir) {
-  const fs::path dir = labels_dir / "instance";
-  if (!fs::is_directory(dir)) throw InputError(dir.string(), "", "expected the labels of `scenelabel label`");
-  std::vector<std::string> stems;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().extension() == ".png") stems.push_back(e.path().stem().string());
-  std::sort(stems.begin(), stems.end());
-  return stems;
-}
-
-std::vector<Bbox2dRow> ReadBbox2dCsv(const fs::path& path) {
-  const std::vector<std::string> lines = SplitLines(ReadTextFile(path));
-  if (lines.empty() || Trim(lines[0]).rfind("instance,class_id,x_min,y_min,x_max,y_max", 0) != 0) {
-    throw InputError(path.string(), "line 1",
-                     "expected a header starting instance,class_id,x_min,y_min,x_max,y_max");
-  }
-  const std::vector<std::string> header = SplitFields(Trim(lines[0]), ',');
-  const bool ours = header.size() >= 13;
-  std::vector<Bbox2dRow> rows;
-  for (size_t i = 1; i < lines.size(); ++i) {
-    const std::string line(Trim(lines[i]));
-    if (line.empty()) continue;
-    const std::string where = "line " + std::to_string(i + 1);
-    const std::vector<std::string> f = SplitFields(line, ',');
-    if (f.size() != header.size()) {
-      throw InputError(path.string(), where,
-                       "expected " + std::to_string(header.size()) + " fields, got " +
-                           std::to_string(f.size()));
+void WriteObjectMeshes(const LabelsLayout& labels, const LabelMesh& label_mesh,
+                       const Annotations& annotations) {
+  const Mesh& mesh = label_mesh.mesh;
+  for (size_t k = 0; k < annotations.boxes.size(); ++k) {
+    const OrientedBox& box = annotations.boxes[k].box;
+    std::vector<char> mine(mesh.triangles.size(), 0);
+    bool any = false;
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+      if (label_mesh.owner[t] != static_cast<int32_t>(k)) continue;
+      const Eigen::Vector3i& tri = mesh.triangles[t];
+      const Eigen::Vector3f centroid =
+          (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0f;
+      mine[t] = box.Contains(centroid.cast<double>());
+      any = any || mine[t];
     }
-    auto integer = [&](size_t k) {
-      const std::optional<long long> v = ParseInt(f[k]);
-      if (!v) throw InputError(path.string(), where, "expected an integer " + header[k] + ", got '" + f[k] + "'");
-      return static_cast<int>(*v);
-    };
-    Bbox2dRow r;
-    r.instance = integer(0);
-    r.class_id = integer(1);
-    r.visible = {integer(2), integer(3), integer(4), integer(5)};
-    if (ours) {
-      r.amodal = {integer(6), integer(7), integer(8), integer(9)};
-      r.visible_pixels = integer(10);
-      const std::optional<double> fraction = ParseDouble(f[11]);
-      if (!fraction) throw InputError(path.string(), where, "expected a number visible_fraction, got '" + f[11] + "'");
-      r.visible_fraction = *fraction;
-      r.truncated = integer(12) != 0;
-    }
-    rows.push_back(r);
+    if (!any) continue;
+    Mesh object = mesh.SelectTriangles(mine);
+    const Rigid3d box_from_world = box.WorldFromBox().Inverse();
+    const Eigen::Matrix3f rotation = box_from_world.rotation.toRotationMatrix().cast<float>();
+    for (Eigen::Vector3f& v : object.vertices) v = (box_from_world * v.cast<double>()).cast<float>();
+    for (Eigen::Vector3f& n : object.normals) n = rotation * n;
+    WriteMesh(labels.ObjectMesh(static_cast<int>(k)), object);
   }
-  return rows;
-}
-
-namespace {
-
-// Rows of a CSV with a fixed header, as fields; empty fields read as NaN.
-std::vector<std::vector<double>> ReadNumericCsv(const fs::path& path, const std::string& header) {
-  const std::vector<std::string> lines = SplitLines(ReadTextFile(path));
-  if (lines.empty() || Trim(lines[0]) != header)
-    throw InputError(path.string(), "line 1", "expected the header " + header);
-  const size_t columns = SplitFields(header, ',').size();
-  std::vector<std::vector<double>> rows;
-  for (size_t i = 1; i < lines.size(); ++i) {
-    const std::string line(Trim(lines[i]));
-    if (line.empty()) continue;
-    const std::string where = "line " + std::to_string(i + 1);
-    const std::vector<std::string> f = SplitFields(line, ',');
-    if (f.size() != columns) {
-      throw InputError(path.string(), where,
-                       "expected " + std::to_string(columns) + " fields, got " + std::to_string(f.size()));
-    }
-    std::vector<double> row;
-    for (const std::string& field : f) {
-      if (field.empty()) {
-        row.push_back(std::nan(""));
-        continue;
-      }
-      const std::optional<double> v = ParseDouble(field);
-      if (!v) throw InputError(path.string(), where, "expected a number, got '" + field + "'");
-      row.push_back(*v);
-    }
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
-}  // namespace
-
-std::vector<Bbox3dRow> ReadBbox3dCsv(const fs::path& path) {
-  std::vector<Bbox3dRow> out;
-  for (const std::vector<double>& f : ReadNumericCsv(path, Bbox3dHeader())) {
-    Bbox3dRow r;
-    r.instance = static_cast<int>(f[0]);
-    r.class_id = static_cast<int>(f[1]);
-    r.camera_from_box.translation = {f[2], f[3], f[4]};
-    r.camera_from_box.rotation = Eigen::Quaterniond(f[8], f[5], f[6], f[7]).normalized();
-    r.dimensions = {f[9], f[10], f[11]};
-    for (int c = 0; c < 8; ++c) r.corners[c] = {f[12 + 2 * c], f[13 + 2 * c]};
-    out.push_back(r);
-  }
-  return out;
-}
-
-std::vector<KeypointRow> ReadKeypointsCsv(const fs::path& path) {
-  std::vector<KeypointRow> out;
-  for (const std::vector<double>& f : ReadNumericCsv(path, kKeypointsHeader)) {
-    KeypointRow r;
-    r.index = static_cast<int>(f[0]);
-    r.class_id = static_cast<int>(f[1]);
-    r.pixel = {f[2], f[3]};
-    r.depth = f[4];
-    r.visible = f[5] != 0;
-    out.push_back(r);
-  }
-  return out;
 }
 
 }  // namespace scenelabel

@@ -1,6 +1,8 @@
-// The per-frame label files of FORMATS.md §4, written from FrameLabels into a labels folder:
-// instance/<stem>.png (uint16, k + 1), semantic/<stem>.png (uint8, class_id + 1),
-// bbox_2d/<stem>.csv, bbox_3d/<stem>.csv, keypoints/<stem>.csv; and labels/instances.json.
+// The writers of the label files of FORMATS.md §4, from FrameLabels into a labels folder
+// (io/scene_layout.h: LabelsLayout names them): instance/<stem>.png (uint16, k + 1),
+// semantic/<stem>.png (uint8, class_id + 1), bbox_2d/<stem>.csv, bbox_3d/<stem>.csv,
+// keypoints/<stem>.csv, rectangles/<stem>.csv; labels/instances.json and each box's own
+// geometry in objects/. Their readers are in io/label_files.h.
 #pragma once
 
 #include <filesystem>
@@ -8,60 +10,29 @@
 #include <vector>
 
 #include "scenelabel/io/annotations.h"
+#include "scenelabel/io/label_files.h"
+#include "scenelabel/io/scene_layout.h"
 #include "scenelabel/labels/frame_labeler.h"
 
 namespace scenelabel {
 
-// Column headers (the first six columns of bbox_2d are fixed by FORMATS.md; ours follow).
-inline constexpr const char* kBbox2dHeader =
-    "instance,class_id,x_min,y_min,x_max,y_max,amodal_x_min,amodal_y_min,amodal_x_max,"
-    "amodal_y_max,visible_pixels,visible_fraction,truncated";
-inline constexpr const char* kKeypointsHeader = "index,class_id,u,v,depth,visible";
-inline constexpr const char* kRectanglesHeader = "index,class_id,u0,v0,u1,v1,u2,v2,u3,v3";
-std::string Bbox3dHeader();  // instance,class_id,x,y,z,qx,qy,qz,qw,dx,dy,dz,u0,v0,...,u7,v7
-
-// Writes the five files of one frame under `labels_dir` (its sub-folders must exist), and
+// Writes the files of one frame (the sub-folders of labels.FrameDirs() must exist), with
 // rectangles/<stem>.csv when the annotations have rectangles.
-void WriteFrameLabelFiles(const std::filesystem::path& labels_dir, const std::string& stem,
-                          const FrameLabels& labels, const Annotations& annotations);
+void WriteFrameLabelFiles(const LabelsLayout& labels, const std::string& stem,
+                          const FrameLabels& frame, const Annotations& annotations);
+
+// For each annotation keypoint, the box it belongs to: the smallest box that contains it, -1
+// for none. Per box, the keypoint indices in order.
+std::vector<std::vector<int>> KeypointsPerBox(const Annotations& annotations);
 
 // instances.json: for each box, its instance value (k + 1), class_id, class name (from metadata,
-// empty when unknown) and annotation index.
+// empty when unknown), annotation index and the indices of its keypoints.
 void WriteInstancesJson(const std::filesystem::path& path, const Annotations& annotations,
                         const DatasetMetadata& metadata);
 
-// The frame stems of a labels folder (its instance/*.png), sorted.
-std::vector<std::string> LabelledStems(const std::filesystem::path& labels_dir);
-
-// One row of bbox_2d/<stem>.csv, read back (for tests, eval and export).
-struct Bbox2dRow {
-  int instance = 0;
-  int class_id = 0;
-  PixelBox visible;
-  PixelBox amodal;
-  long long visible_pixels = 0;
-  double visible_fraction = 0.0;
-  bool truncated = false;
-};
-// Throws InputError naming the file and line when the header or a field is wrong.
-std::vector<Bbox2dRow> ReadBbox2dCsv(const std::filesystem::path& path);
-
-struct Bbox3dRow {
-  int instance = 0;
-  int class_id = 0;
-  Rigid3d camera_from_box;
-  Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();
-  std::array<Eigen::Vector2d, 8> corners;  // NaN where the corner is behind the camera
-};
-std::vector<Bbox3dRow> ReadBbox3dCsv(const std::filesystem::path& path);
-
-struct KeypointRow {
-  int index = 0;
-  int class_id = 0;
-  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
-  double depth = 0.0;
-  bool visible = false;
-};
-std::vector<KeypointRow> ReadKeypointsCsv(const std::filesystem::path& path);
+// objects/<k>.ply: the triangles box k owns (those whose centroid lies in the box), in the box
+// frame, metres. Boxes that own no triangle get no file.
+void WriteObjectMeshes(const LabelsLayout& labels, const LabelMesh& mesh,
+                       const Annotations& annotations);
 
 }  // namespace scenelabel

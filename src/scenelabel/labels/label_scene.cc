@@ -11,6 +11,7 @@
 #include "scenelabel/io/camera_intrinsics.h"
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/io/ply_io.h"
+#include "scenelabel/io/reports.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/labels/frame_labeler.h"
@@ -46,21 +47,6 @@ void CheckClasses(const Annotations& a, const DatasetMetadata& metadata, const f
   for (size_t i = 0; i < a.rectangles.size(); ++i) check(a.rectangles[i].class_id, "rectangles[" + std::to_string(i) + "]");
 }
 
-// Per-frame fitness from integrate_report.json (empty when the report has none).
-std::vector<double> ReadFitness(const fs::path& report, int num_frames) {
-  if (!fs::exists(report)) return {};
-  const nlohmann::json j = ReadJsonFile(report);
-  std::vector<double> fitness;
-  if (!j.contains("per_frame") || !j["per_frame"].is_array() ||
-      static_cast<int>(j["per_frame"].size()) != num_frames)
-    return {};
-  for (const auto& f : j["per_frame"]) {
-    const bool used = f.value("used", true);
-    fitness.push_back(!used ? -1.0 : f.contains("fitness") ? f["fitness"].get<double>() : 1.0);
-  }
-  return fitness;
-}
-
 }  // namespace
 
 void LabelOptions::Validate() const {
@@ -71,12 +57,13 @@ void LabelOptions::Validate() const {
     throw InputError("--fine-voxel", "", "expected metres in 0.001..0.05");
 }
 
-fs::path FindMetadata(const fs::path& scene) {
-  if (fs::exists(scene / "metadata.json")) return scene / "metadata.json";
-  const fs::path parent = fs::absolute(scene).lexically_normal().parent_path();
-  const fs::path beside = (scene.filename().empty() ? parent.parent_path() : parent) / "metadata.json";
-  if (fs::exists(beside)) return beside;
-  return {};
+// A path as the report keeps it: relative to the scene when it lies inside it, so a dataset that is
+// moved or copied still reads its own files.
+std::string PathInScene(const fs::path& path, const fs::path& scene) {
+  if (path.empty()) return "";
+  const fs::path absolute = fs::absolute(path).lexically_normal();
+  const fs::path relative = absolute.lexically_relative(fs::absolute(scene).lexically_normal());
+  return !relative.empty() && *relative.begin() != ".." ? relative.generic_string() : absolute.string();
 }
 
 LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
@@ -112,7 +99,7 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
   if (annotations.boxes.size() > 65535)
     throw InputError(annotations_path.string(), "bounding_boxes", "expected at most 65535 boxes");
   DatasetMetadata metadata;
-  const fs::path metadata_path = FindMetadata(scene);
+  const fs::path metadata_path = layout.FindMetadata();
   if (metadata_path.empty()) {
     LogWarning(scene.string() + ": no metadata.json beside the scene; class names stay empty");
   } else {
@@ -136,7 +123,7 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
   }
   std::vector<int> selected;
   for (size_t j = 0; j < chosen.size(); j += options.every) selected.push_back(chosen[j]);
-  const std::vector<double> fitness = ReadFitness(layout.SceneDir() / "integrate_report.json", n);
+  const std::vector<double> fitness = ReadFrameFitness(layout.IntegrateReport(), n);
   std::vector<char> pose_ok(n, 1);
   nlohmann::json dropped = nlohmann::json::array();
   for (int i = 0; i < n; ++i) {
@@ -182,9 +169,10 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
   // 3. Labels, one frame per task; files go into a staged folder.
   const auto t_labels = Clock::now();
   StagedDir staged(layout.LabelsDir(), options.overwrite);
-  std::vector<std::string> subfolders = {"instance", "semantic", "bbox_2d", "bbox_3d", "keypoints"};
-  if (!annotations.rectangles.empty()) subfolders.push_back("rectangles");
-  for (const std::string& sub : subfolders) CreateDirectories(staged.path() / sub);
+  const LabelsLayout out(staged.path());
+  for (const fs::path& dir : out.FrameDirs(!annotations.rectangles.empty())) CreateDirectories(dir);
+  CreateDirectories(out.ObjectsDir());
+  WriteObjectMeshes(out, labeler.label_mesh(), annotations);
   const PinholeCamera camera = intrinsics.color;
   Progress progress("label", static_cast<long long>(to_label.size()));
   std::atomic<long long> objects{0};
@@ -203,7 +191,7 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
           const auto t0 = Clock::now();
           const FrameLabels labels = labeler.Label(camera, poses[i], check.get());
           const auto t1 = Clock::now();
-          WriteFrameLabelFiles(staged.path(), FrameStem(records[i].frame), labels, annotations);
+          WriteFrameLabelFiles(out, FrameStem(records[i].frame), labels, annotations);
           label_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
           write_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t1).count();
           objects += static_cast<long long>(labels.boxes.size());
@@ -211,7 +199,7 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
         }
       });
   progress.Finish();
-  WriteInstancesJson(staged.path() / "instances.json", annotations, metadata);
+  WriteInstancesJson(out.InstancesJson(), annotations, metadata);
   result.frames_labelled = static_cast<int>(to_label.size());
   result.objects = objects;
   result.seconds_labels = Since(t_labels);
@@ -231,8 +219,8 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
                     {"fine_triangles", result.refine.fine_triangles}}},
       {"depth_check_m", options.depth_check_m},
       {"min_fitness", options.min_fitness},
-      {"annotations", fs::absolute(annotations_path).lexically_normal().string()},
-      {"metadata", metadata_path.empty() ? std::string() : fs::absolute(metadata_path).lexically_normal().string()},
+      {"annotations", PathInScene(annotations_path, scene)},
+      {"metadata", PathInScene(metadata_path, scene)},
       {"triangles", labeler.label_mesh().mesh.triangles.size()},
       {"image_size", {camera.width, camera.height}},
       {"seconds", {{"geometry", result.seconds_geometry},
@@ -240,7 +228,7 @@ LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {
                    {"frames_per_second", result.seconds_labels > 0 ? result.frames_labelled / result.seconds_labels : 0.0},
                    {"thread_seconds_label", result.seconds_label_frames},
                    {"thread_seconds_write", result.seconds_write_frames}}}};
-  WriteJsonFile(staged.path() / "label_report.json", report);
+  WriteJsonFile(out.Report(), report);
   staged.Commit();
   return result;
 }

@@ -50,8 +50,4 @@ struct LabelResult {
 
 LabelResult LabelScene(const std::filesystem::path& scene, const LabelOptions& options);
 
-// The metadata.json that belongs to a scene: <scene>/metadata.json, else the dataset's beside it.
-// Empty path when there is none.
-std::filesystem::path FindMetadata(const std::filesystem::path& scene);
-
 }  // namespace scenelabel

@@ -7,6 +7,7 @@
 
 #include "scenelabel/io/image_io.h"
 #include "scenelabel/labels/frame_labeler.h"
+#include "scenelabel/io/ply_io.h"
 #include "scenelabel/labels/label_files.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
@@ -165,9 +166,11 @@ TEST_F(FrameLabelerGolden, LabelFilesFollowFormatsAndReadBack) {
   const FrameLabels labels = labeler.Label(Camera(), Rigid3d());
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("scenelabel-labels-" + std::to_string(::getpid()));
-  for (const char* sub : {"instance", "semantic", "bbox_2d", "bbox_3d", "keypoints"})
-    CreateDirectories(dir / sub);
-  WriteFrameLabelFiles(dir, "000042", labels, annotations_);
+  const LabelsLayout layout(dir);
+  for (const std::filesystem::path& sub : layout.FrameDirs(false)) CreateDirectories(sub);
+  WriteFrameLabelFiles(layout, "000042", labels, annotations_);
+  ASSERT_EQ(LabelledFrames(dir).size(), 1u);
+  EXPECT_EQ(LabelledFrames(dir)[0].frame, 42);
   // Instance PNG: uint16, k + 1; semantic PNG: uint8, class_id + 1.
   const cv::Mat instance = ReadDepthPng(dir / "instance" / "000042.png");
   EXPECT_EQ(cv::countNonZero(instance != labels.instance), 0);
@@ -212,6 +215,21 @@ TEST_F(FrameLabelerGolden, LabelFilesFollowFormatsAndReadBack) {
   EXPECT_EQ(instances["instances"][0]["class_name"], "box");
   EXPECT_EQ(instances["instances"][1]["class_id"], 5);
   EXPECT_EQ(instances["instances"][1]["class_name"], "");
+  const std::vector<LabelInstance> read = ReadInstancesJson(dir / "instances.json");
+  ASSERT_EQ(read.size(), 2u);
+  EXPECT_EQ(read[0].class_name, "box");
+  EXPECT_EQ(read[1].annotation_index, 1);
+  EXPECT_EQ(read[0].keypoints.size() + read[1].keypoints.size(), KeypointsPerBox(annotations_)[0].size() + KeypointsPerBox(annotations_)[1].size());
+  // objects/: each box's own triangles, in its box frame (inside half its dimensions).
+  CreateDirectories(layout.ObjectsDir());
+  WriteObjectMeshes(layout, labeler.label_mesh(), annotations_);
+  for (int k = 0; k < 2; ++k) {
+    const Mesh object = ReadMesh(layout.ObjectMesh(k));
+    ASSERT_FALSE(object.triangles.empty()) << k;
+    const Eigen::Vector3d half = 0.5 * annotations_.boxes[k].box.dimensions;
+    for (const Eigen::Vector3f& v : object.vertices)
+      EXPECT_TRUE((v.cast<double>().cwiseAbs().array() <= half.array() + 0.05).all()) << v.transpose();
+  }
   // A malformed file names itself and the line.
   WriteFileAtomic(dir / "bad.csv", std::string(kBbox2dHeader) + "\n0,1,2\n");
   try {

@@ -103,24 +103,17 @@ PreviewResult PreviewScene(const fs::path& scene, const PreviewOptions& options)
   if (options.every < 1) throw InputError("--every", "", "expected an integer >= 1");
   if (!(options.scale > 0.05 && options.scale <= 1)) throw InputError("--scale", "", "expected a factor in (0.05, 1]");
   const SceneLayout layout(scene);
-  const fs::path labels = layout.LabelsDir();
-  if (!fs::exists(labels / "instances.json"))
-    throw InputError(labels.string(), "", "expected the labels of `scenelabel label`; run it first");
+  const LabelsLayout labels = layout.Labels();
   const CameraIntrinsics intrinsics = ReadCameraIntrinsics(layout.Intrinsics());
   const int w = intrinsics.color.width, h = intrinsics.color.height;
   std::map<int, std::string> names;
-  const nlohmann::json instances = ReadJsonFile(labels / "instances.json");
-  for (const auto& item : instances.at("instances")) names[item.value("class_id", 0)] = item.value("class_name", "");
-  std::vector<std::string> stems = LabelledStems(labels);
-  if (!options.frames.empty()) {
-    std::set<int> wanted(options.frames.begin(), options.frames.end());
-    std::vector<std::string> kept;
-    for (const std::string& s : stems)
-      if (wanted.erase(std::stoi(s))) kept.push_back(s);
-    if (!wanted.empty())
-      throw InputError("--frames", "", "frame " + std::to_string(*wanted.begin()) + " has no labels in " + labels.string());
-    stems = kept;
-  }
+  for (const LabelInstance& item : ReadInstancesJson(labels.InstancesJson())) names[item.class_id] = item.class_name;
+  std::vector<std::string> stems;
+  std::set<int> wanted(options.frames.begin(), options.frames.end());
+  for (const LabelledFrame& f : LabelledFrames(labels.root))
+    if (options.frames.empty() || wanted.erase(f.frame)) stems.push_back(f.stem);
+  if (!wanted.empty())
+    throw InputError("--frames", "", "frame " + std::to_string(*wanted.begin()) + " has no labels in " + labels.root.string());
   std::vector<std::string> chosen;
   for (size_t j = 0; j < stems.size(); j += options.every) chosen.push_back(stems[j]);
   const bool has_color = fs::is_directory(layout.ColorDir());
@@ -131,10 +124,10 @@ PreviewResult PreviewScene(const fs::path& scene, const PreviewOptions& options)
   auto render = [&](const std::string& stem) {
     PreviewFrame f;
     f.bgr = has_color ? ReadColorImage(layout.ColorPath(stem), w, h) : cv::Mat(cv::Mat::zeros(h, w, CV_8UC3));
-    f.instance = ReadDepthPng(labels / "instance" / (stem + ".png"), w, h);
-    f.boxes = ReadBbox2dCsv(labels / "bbox_2d" / (stem + ".csv"));
-    f.boxes_3d = ReadBbox3dCsv(labels / "bbox_3d" / (stem + ".csv"));
-    if (fs::exists(labels / "keypoints" / (stem + ".csv"))) f.keypoints = ReadKeypointsCsv(labels / "keypoints" / (stem + ".csv"));
+    f.instance = ReadDepthPng(labels.InstancePng(stem), w, h);
+    f.boxes = ReadBbox2dCsv(labels.Bbox2dCsv(stem));
+    f.boxes_3d = ReadBbox3dCsv(labels.Bbox3dCsv(stem));
+    if (fs::exists(labels.KeypointsCsv(stem))) f.keypoints = ReadKeypointsCsv(labels.KeypointsCsv(stem));
     DrawLabels(names, &f);
     cv::Mat small;
     cv::resize(f.bgr, small, cv::Size(ow, oh), 0, 0, cv::INTER_AREA);

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "scenelabel/labels/label_files.h"
+#include "scenelabel/io/label_files.h"
 
 namespace scenelabel {
 

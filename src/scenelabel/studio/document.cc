@@ -3,7 +3,7 @@
 #include <system_error>
 
 #include "scenelabel/io/json_util.h"
-#include "scenelabel/labels/label_scene.h"
+#include "scenelabel/io/scene_layout.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
 
@@ -11,9 +11,9 @@ namespace scenelabel {
 namespace fs = std::filesystem;
 
 AnnotationDocument::AnnotationDocument(const fs::path& scene)
-    : scene_(scene), path_(scene / "annotations.json") {
+    : scene_(scene), path_(SceneLayout(scene).Annotations()) {
   if (fs::exists(path_)) annotations_ = ReadAnnotations(path_);
-  const fs::path metadata = FindMetadata(scene);
+  const fs::path metadata = SceneLayout(scene).FindMetadata();
   if (!metadata.empty()) metadata_ = ReadMetadata(metadata);
   if (!metadata_.classes.empty()) current_class_ = metadata_.classes.front().class_id;
 }

@@ -1,6 +1,7 @@
 #include "scenelabel/util/fs.h"
 
 #include <fcntl.h>
+#include <stdio.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -29,6 +30,33 @@ void WriteAll(int fd, const std::string& content, const fs::path& path) {
       throw InputError(path.string(), "", std::string("write failed: ") + std::strerror(errno));
     }
     written += static_cast<size_t>(n);
+  }
+}
+
+// Keeps the current `path` as `<path>.bak`, never torn: a hard link to the current file (or, where
+// the file system has none, a fsynced copy) made under a temporary name and renamed over the old
+// .bak, so .bak is always a whole previous version.
+void KeepBackup(const fs::path& path, const fs::path& temp) {
+  const fs::path bak = path.string() + ".bak";
+  const fs::path bak_temp = path.parent_path() / ("." + path.filename().string() + ".bak-" + UniqueSuffix());
+  std::error_code ec;
+  fs::create_hard_link(path, bak_temp, ec);
+  if (ec) {
+    ec.clear();
+    fs::copy_file(path, bak_temp, fs::copy_options::overwrite_existing, ec);
+    if (!ec) {
+      const int fd = ::open(bak_temp.c_str(), O_RDONLY | O_CLOEXEC);
+      if (fd >= 0) {
+        ::fsync(fd);
+        ::close(fd);
+      }
+    }
+  }
+  if (!ec) fs::rename(bak_temp, bak, ec);
+  if (ec) {
+    ::unlink(bak_temp.c_str());
+    ::unlink(temp.c_str());
+    throw InputError(bak.string(), "", "cannot keep the previous version: " + ec.message());
   }
 }
 
@@ -69,14 +97,7 @@ void WriteFileAtomic(const fs::path& path, const std::string& content, bool keep
   }
   ::close(fd);
   std::error_code ec;
-  if (keep_backup && fs::exists(path)) {
-    fs::copy_file(path, fs::path(path.string() + ".bak"), fs::copy_options::overwrite_existing, ec);
-    if (ec) {
-      ::unlink(temp.c_str());
-      throw InputError(path.string() + ".bak", "",
-                       "cannot keep the previous version: " + ec.message());
-    }
-  }
+  if (keep_backup && fs::exists(path)) KeepBackup(path, temp);
   fs::rename(temp, path, ec);
   if (ec) {
     ::unlink(temp.c_str());
@@ -110,20 +131,37 @@ StagedDir::~StagedDir() {
 void StagedDir::Commit() {
   SL_CHECK(!committed_);
   std::error_code ec;
-  fs::path old;
   if (fs::exists(target_)) {
     SL_CHECK(overwrite_);
-    old = target_.parent_path() / ("." + target_.filename().string() + ".old-" + UniqueSuffix());
+    // One atomic exchange: at every instant the target is the old or the new folder. What is left
+    // under the staging name afterwards is the old one (removed below, or, after a kill, a hidden
+    // leftover that ScenesIn never takes for a scene).
+    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) == 0) {
+      committed_ = true;
+      fs::remove_all(staging_, ec);
+      return;
+    }
+    if (errno != EINVAL && errno != ENOSYS) {
+      throw InputError(target_.string(), "", std::string("cannot be replaced: ") + std::strerror(errno));
+    }
+    // A file system without RENAME_EXCHANGE: two renames, the old folder kept until the new one
+    // is in place.
+    const fs::path old = target_.parent_path() / ("." + target_.filename().string() + ".old-" + UniqueSuffix());
     fs::rename(target_, old, ec);
     if (ec) throw InputError(target_.string(), "", "cannot be replaced: " + ec.message());
+    fs::rename(staging_, target_, ec);
+    if (ec) {
+      std::error_code restore;
+      fs::rename(old, target_, restore);
+      throw InputError(target_.string(), "", "cannot be created: " + ec.message());
+    }
+    committed_ = true;
+    fs::remove_all(old, ec);
+    return;
   }
   fs::rename(staging_, target_, ec);
-  if (ec) {
-    if (!old.empty()) fs::rename(old, target_, ec);
-    throw InputError(target_.string(), "", "cannot be created: " + ec.message());
-  }
+  if (ec) throw InputError(target_.string(), "", "cannot be created: " + ec.message());
   committed_ = true;
-  if (!old.empty()) fs::remove_all(old, ec);
 }
 
 void CreateDirectories(const fs::path& path) {

@@ -84,6 +84,11 @@ TEST(Fs, StagedDirLeavesNothingWithoutCommit) {
   }
   EXPECT_FALSE(fs::exists(dir / "scene" / "x.txt"));
   EXPECT_TRUE(fs::exists(dir / "scene" / "y.txt"));
+  // The .bak of an atomic write is a whole file even when kept twice in a row.
+  WriteFileAtomic(dir / "scene" / "y.txt", "second", true);
+  WriteFileAtomic(dir / "scene" / "y.txt", "third", true);
+  EXPECT_EQ(ReadTextFile(dir / "scene" / "y.txt.bak"), "second");
+  fs::remove(dir / "scene" / "y.txt.bak");
   int count = 0;
   for ([[maybe_unused]] const auto& entry : fs::directory_iterator(dir.path())) ++count;
   EXPECT_EQ(count, 1);

@@ -1,4 +1,4 @@
-#include "scenelabel/labels/coco_rle.h"
+#include "scenelabel/export/coco_rle.h"
 
 #include "scenelabel/util/error.h"
 
