@@ -12,6 +12,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(SCENELABEL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SCENELABEL_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(SCENELABEL_FUZZ "Build the libFuzzer targets (clang only; scripts/fuzz.sh)" OFF)
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
@@ -28,6 +29,15 @@ pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavut
 set(SCENELABEL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 if(SCENELABEL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(SCENELABEL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SCENELABEL_FUZZ needs clang (CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -63,4 +73,6 @@ add_subdirectory(src/scenelabel)
 add_subdirectory(bench)
 if(SCENELABEL_BUILD_TESTS)
   add_subdirectory(tests)
+elseif(SCENELABEL_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

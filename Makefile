@@ -7,10 +7,13 @@ SCENELABEL = $(BUILD)/bin/scenelabel
 # Long accuracy runs (hundreds of frames through integrate) that `make test` covers; under the
 # sanitizers they would take tens of minutes. StudioE2E drives a real window through Mesa's
 # llvmpipe, which the sanitizers do not instrument; the studio's logic (studio_test) runs in both.
-# Everything else runs in both suites.
-SANITIZE_SKIP = ^(IntegrateAccuracyE2E|RealRecon|StudioE2E)\.
+# The integrate kill test re-runs integrate four times (the same kill points are covered under
+# the sanitizers by the label and studio kill tests). Everything else runs in both suites.
+SANITIZE_SKIP = ^(IntegrateAccuracyE2E|RealRecon|StudioE2E)\.|^KillE2E\.IntegrateKilled
 
-.PHONY: all deps build test demo bench format lint sanitize-test clean
+FUZZ_SECONDS ?= 60
+
+.PHONY: all deps build test demo bench format format-check lint fuzz sanitize-test clean
 
 all: build
 
@@ -38,8 +41,18 @@ bench: build
 format:
 	clang-format -i $$(git ls-files '*.cc' '*.h')
 
+# Fails on any file clang-format would change (.clang-format: Google, 100 columns).
+format-check: deps
+	clang-format --dry-run --Werror $$(git ls-files '*.cc' '*.h')
+
+# clang-tidy with the curated checks of .clang-tidy, warnings as errors, over the compile
+# database of the Release build (the toolkit's sources; unit tests are left out), both cores.
 lint: build
-	clang-tidy -p $(BUILD) --quiet $$(git ls-files 'src/*.cc') 2>/dev/null
+	run-clang-tidy -p $(BUILD) -j $(JOBS) -quiet '^(?!.*_test\.cc$$)$(CURDIR)/src/.*\.cc$$'
+
+# libFuzzer on every parser of user files, FUZZ_SECONDS each (scripts/fuzz.sh).
+fuzz: deps
+	@bash scripts/fuzz.sh $(FUZZ_SECONDS)
 
 sanitize-test: deps
 	cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSCENELABEL_SANITIZE=ON
@@ -48,4 +61,4 @@ sanitize-test: deps
 		ctest --output-on-failure -j $(JOBS) -E '$(SANITIZE_SKIP)'
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD) build-fuzz

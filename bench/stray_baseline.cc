@@ -29,7 +29,9 @@ using namespace scenelabel;
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: stray_baseline <scene> <out.ply> [--every N] [--voxel-size m] [--max-depth m]\n");
+    std::fprintf(
+        stderr,
+        "usage: stray_baseline <scene> <out.ply> [--every N] [--voxel-size m] [--max-depth m]\n");
     return 2;
   }
   const SceneLayout layout(argv[1]);
@@ -45,8 +47,10 @@ int main(int argc, char** argv) {
   const CameraIntrinsics in = ReadCameraIntrinsics(layout.Intrinsics());
   const std::vector<FrameRecord> frames = ReadFramesCsv(layout.FramesCsv());
   std::vector<Rigid3d> poses;
-  if (std::filesystem::exists(layout.TrajectoryLog())) poses = ReadTrajectoryLog(layout.TrajectoryLog());
-  else for (const auto& f : frames) poses.push_back(f.world_from_camera);
+  if (std::filesystem::exists(layout.TrajectoryLog()))
+    poses = ReadTrajectoryLog(layout.TrajectoryLog());
+  else
+    for (const auto& f : frames) poses.push_back(f.world_from_camera);
   const auto& c = in.color;
   const o3d::camera::PinholeCameraIntrinsic intrinsic(c.width, c.height, c.fx, c.fy, c.cx, c.cy);
   o3d::pipelines::integration::ScalableTSDFVolume volume(
@@ -77,9 +81,10 @@ int main(int argc, char** argv) {
   const double mesh_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - mesh_start).count();
   o3d::io::WriteTriangleMesh(out, *mesh, /*write_ascii=*/false);
-  std::printf("{\"frames\": %d, \"fusion_s\": %.3f, \"mesh_s\": %.3f, \"s_per_frame\": %.4f, "
-              "\"vertices\": %zu, \"triangles\": %zu}\n",
-              fused, fuse_s, mesh_s, fuse_s / std::max(1, fused), mesh->vertices_.size(),
-              mesh->triangles_.size());
+  std::printf(
+      "{\"frames\": %d, \"fusion_s\": %.3f, \"mesh_s\": %.3f, \"s_per_frame\": %.4f, "
+      "\"vertices\": %zu, \"triangles\": %zu}\n",
+      fused, fuse_s, mesh_s, fuse_s / std::max(1, fused), mesh->vertices_.size(),
+      mesh->triangles_.size());
   return 0;
 }

@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
     const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
     for (size_t k = 0; k < truth.boxes.size(); ++k) {
       const OrientedBox& t = truth.boxes[k].box;
-      const Eigen::Vector3d aim = t.center + t.rotation * Eigen::Vector3d(0, 0.25 * t.dimensions.y(), 0);
+      const Eigen::Vector3d aim =
+          t.center + t.rotation * Eigen::Vector3d(0, 0.25 * t.dimensions.y(), 0);
       // The capture's camera that sees the aim point first (nothing else in between).
       double iou = 0;
       for (size_t i = 0; i < poses.size(); i += 5) {

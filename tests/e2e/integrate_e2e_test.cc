@@ -7,13 +7,13 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "scenelabel/io/camera_intrinsics.h"
 #include "scenelabel/io/image_io.h"
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/recon/mesh_metrics.h"
 #include "scenelabel/recon/trajectory_metrics.h"
-#include "scenelabel/io/camera_intrinsics.h"
 #include "scenelabel/util/text.h"
 #include "testing/testing.h"
 
@@ -24,9 +24,7 @@ using testing::CliResult;
 using testing::RunCli;
 using testing::TempDir;
 
-nlohmann::json ReadJson(const fs::path& path) {
-  return nlohmann::json::parse(ReadTextFile(path));
-}
+nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadTextFile(path)); }
 
 // The captures are synthesized once per test process, when a test first asks for them: a
 // 300-frame one (default noise and drift, 256x192 depth, small colour for speed) for accuracy, and
@@ -42,7 +40,8 @@ class IntegrateE2E : public ::testing::Test {
     return dir_->path();
   }
   // Runs `args` once per process; later calls return the first result.
-  static void Once(bool* done, std::string* error, const std::vector<std::vector<std::string>>& runs) {
+  static void Once(bool* done, std::string* error,
+                   const std::vector<std::vector<std::string>>& runs) {
     if (*done) return;
     *done = true;
     for (const auto& args : runs) {
@@ -147,10 +146,10 @@ TEST_F(IntegrateAccuracyE2E, RefinedPosesBeatOdometryAndMeshIsAccurate) {
   EXPECT_TRUE(mesh.HasNormals());
   const Mesh reference = ReadMesh(layout.GroundTruthDir() / "scene.ply");
   std::vector<Rigid3d> true_poses;
-  for (size_t i = 0; i < truth.poses.size(); i += 10) true_poses.push_back(truth.poses[i].world_from_camera);
-  const MeshMetrics m = EvaluateMesh(mesh, reference, 0.02,
-                                     ReadCameraIntrinsics(layout.Intrinsics()).DepthCamera(),
-                                     true_poses);
+  for (size_t i = 0; i < truth.poses.size(); i += 10)
+    true_poses.push_back(truth.poses[i].world_from_camera);
+  const MeshMetrics m = EvaluateMesh(
+      mesh, reference, 0.02, ReadCameraIntrinsics(layout.Intrinsics()).DepthCamera(), true_poses);
   EXPECT_LT(m.accuracy_mean_m, 0.015);
   EXPECT_GT(m.completeness, 0.9);
   std::printf("mesh accuracy %.2f mm, completeness %.1f %%\n", 1000 * m.accuracy_mean_m,
@@ -172,8 +171,8 @@ TEST_F(IntegrateAccuracyE2E, RefinedPosesBeatOdometryAndMeshIsAccurate) {
     EXPECT_TRUE(report["seconds"].contains(stage)) << stage;
 
   // eval trajectory prints the same figure.
-  const CliResult e = RunCli({"eval", "trajectory", scene.string(),
-                              layout.GroundTruthFrames().string(), "--json"});
+  const CliResult e =
+      RunCli({"eval", "trajectory", scene.string(), layout.GroundTruthFrames().string(), "--json"});
   ASSERT_EQ(e.exit_code, 0) << e.err;
   const nlohmann::json j = nlohmann::json::parse(e.out);
   EXPECT_NEAR(j["ate_rmse_m"].get<double>(), refined.ate_rmse_m, 1e-5);
@@ -211,7 +210,8 @@ TEST_F(IntegrateAccuracyE2E, DepthOnlySceneRefinesWithIcp) {
   EXPECT_EQ(report["poses"]["registration"], "icp");
   const Trajectory truth = ReadTrajectory(scene / "ground_truth" / "frames.csv");
   const double refined = EvaluateTrajectory(ReadTrajectory(scene), truth).ate_rmse_m;
-  const double odometry = EvaluateTrajectory(ReadTrajectory(scene / "frames.csv"), truth).ate_rmse_m;
+  const double odometry =
+      EvaluateTrajectory(ReadTrajectory(scene / "frames.csv"), truth).ate_rmse_m;
   EXPECT_LT(refined, 0.01);
   EXPECT_LT(refined, 0.5 * odometry);
   std::printf("depth-only ATE refined %.2f cm, odometry %.2f cm\n", 100 * refined, 100 * odometry);
@@ -229,8 +229,8 @@ TEST_F(IntegrateAccuracyE2E, SceneWithoutPosesIsTracked) {
   const nlohmann::json report = ReadJson(ds / "cap" / "scene" / "integrate_report.json");
   EXPECT_EQ(report["poses"]["mode"], "slam");
   // The world is the first camera; compare after a rigid fit.
-  const TrajectoryMetrics m =
-      EvaluateTrajectory(ReadTrajectory(ds / "cap"), ReadTrajectory(ds / "cap" / "ground_truth" / "frames.csv"));
+  const TrajectoryMetrics m = EvaluateTrajectory(
+      ReadTrajectory(ds / "cap"), ReadTrajectory(ds / "cap" / "ground_truth" / "frames.csv"));
   EXPECT_LT(m.ate_rigid_rmse_m, 0.02);
   std::printf("tracked ATE after rigid fit %.2f cm\n", 100 * m.ate_rigid_rmse_m);
 }

@@ -112,7 +112,8 @@ TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
   const std::vector<FrameRecord> frames = ReadFramesCsv(scene / "frames.csv");
   for (const char* sub : {"instance", "semantic"}) {
     int n = 0;
-    for (const auto& e : fs::directory_iterator(scene / "labels" / sub)) n += e.path().extension() == ".png";
+    for (const auto& e : fs::directory_iterator(scene / "labels" / sub))
+      n += e.path().extension() == ".png";
     EXPECT_EQ(n, static_cast<int>(frames.size())) << sub;
   }
   const cv::Mat instance = ReadDepthPng(scene / "labels" / "instance" / "000030.png", 320, 240);
@@ -137,24 +138,34 @@ TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
 
   // The paper's plain rule (every triangle in the box) scores clearly lower.
   const fs::path plain = CopyScene("plain");
-  ASSERT_EQ(RunCli({"label", plain.string(), "--no-refine", "--no-support-removal", "-q"}).exit_code, 0);
+  ASSERT_EQ(
+      RunCli({"label", plain.string(), "--no-refine", "--no-support-removal", "-q"}).exit_code, 0);
   const nlohmann::json plain_scores =
       nlohmann::json::parse(RunCli({"eval", "labels", plain.string(), "--json"}).out);
-  EXPECT_LT(plain_scores["mask_iou_mean"].get<double>(), scores["mask_iou_mean"].get<double>() - 0.05);
+  EXPECT_LT(plain_scores["mask_iou_mean"].get<double>(),
+            scores["mask_iou_mean"].get<double>() - 0.05);
 }
 
 TEST_F(LabelE2E, FramesAndEverySelectFrames) {
   const fs::path scene = CopyScene("some");
-  ASSERT_EQ(RunCli({"label", scene.string(), "--frames", "0-9,40", "--every", "2", "--no-refine", "-q"}).exit_code, 0);
+  ASSERT_EQ(
+      RunCli({"label", scene.string(), "--frames", "0-9,40", "--every", "2", "--no-refine", "-q"})
+          .exit_code,
+      0);
   std::set<std::string> stems;
-  for (const auto& e : fs::directory_iterator(scene / "labels" / "bbox_2d")) stems.insert(e.path().stem().string());
-  EXPECT_EQ(stems, (std::set<std::string>{"000000", "000002", "000004", "000006", "000008", "000040"}));
+  for (const auto& e : fs::directory_iterator(scene / "labels" / "bbox_2d"))
+    stems.insert(e.path().stem().string());
+  EXPECT_EQ(stems,
+            (std::set<std::string>{"000000", "000002", "000004", "000006", "000008", "000040"}));
 }
 
 TEST_F(LabelE2E, CocoReadsBackToTheMasks) {
   const fs::path scene = Scene();
   const fs::path out = work_.path() / "coco";
-  ASSERT_EQ(RunCli({"export", scene.parent_path().string(), "--format", "coco", "--out", out.string(), "--every", "10", "-q"}).exit_code, 0);
+  ASSERT_EQ(RunCli({"export", scene.parent_path().string(), "--format", "coco", "--out",
+                    out.string(), "--every", "10", "-q"})
+                .exit_code,
+            0);
   const nlohmann::json coco = ReadJson(out / "annotations" / "instances_train.json");
   ASSERT_EQ(coco["images"].size(), 6u);
   std::set<long long> image_ids, annotation_ids;
@@ -194,16 +205,28 @@ TEST_F(LabelE2E, CocoReadsBackToTheMasks) {
 
 TEST_F(LabelE2E, YoloAndBopFollowTheirSpecs) {
   const fs::path scene = Scene();
-  const fs::path yolo = work_.path() / "yolo", seg = work_.path() / "seg", bop = work_.path() / "bop";
-  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "yolo", "--out", yolo.string(), "--every", "20", "-q"}).exit_code, 0);
-  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "yolo-seg", "--out", seg.string(), "--every", "20", "-q"}).exit_code, 0);
-  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "bop", "--out", bop.string(), "--every", "20", "-q"}).exit_code, 0);
+  const fs::path yolo = work_.path() / "yolo", seg = work_.path() / "seg",
+                 bop = work_.path() / "bop";
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "yolo", "--out", yolo.string(), "--every",
+                    "20", "-q"})
+                .exit_code,
+            0);
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "yolo-seg", "--out", seg.string(),
+                    "--every", "20", "-q"})
+                .exit_code,
+            0);
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "bop", "--out", bop.string(), "--every",
+                    "20", "-q"})
+                .exit_code,
+            0);
   // dataset.yaml: path, train, val, names 0..4.
   const std::string yaml = ReadTextFile(yolo / "dataset.yaml");
-  for (const char* key : {"\npath: ", "\ntrain: images/train", "\nval: ", "\nnames:\n  0: 'box'", "\n  4: 'stool'"})
+  for (const char* key :
+       {"\npath: ", "\ntrain: images/train", "\nval: ", "\nnames:\n  0: 'box'", "\n  4: 'stool'"})
     EXPECT_NE(yaml.find(key), std::string::npos) << key << " in\n" << yaml;
   // Each image has a label file of lines "class cx cy w h", normalised, matching bbox_2d.
-  const std::vector<std::string> lines = SplitLines(ReadTextFile(yolo / "labels" / "train" / "cap_000020.txt"));
+  const std::vector<std::string> lines =
+      SplitLines(ReadTextFile(yolo / "labels" / "train" / "cap_000020.txt"));
   EXPECT_TRUE(fs::exists(yolo / "images" / "train" / "cap_000020.jpg"));
   int objects = 0;
   for (const std::string& line : lines) {
@@ -218,11 +241,13 @@ TEST_F(LabelE2E, YoloAndBopFollowTheirSpecs) {
     ++objects;
   }
   int rows = -1;  // the header
-  for (const std::string& line : SplitLines(ReadTextFile(scene / "labels" / "bbox_2d" / "000020.csv")))
+  for (const std::string& line :
+       SplitLines(ReadTextFile(scene / "labels" / "bbox_2d" / "000020.csv")))
     rows += !line.empty();
   EXPECT_EQ(objects, rows);
   // Segmentation: "class x1 y1 x2 y2 ...", at least 3 points, normalised.
-  for (const std::string& line : SplitLines(ReadTextFile(seg / "labels" / "train" / "cap_000020.txt"))) {
+  for (const std::string& line :
+       SplitLines(ReadTextFile(seg / "labels" / "train" / "cap_000020.txt"))) {
     if (line.empty()) continue;
     const std::vector<std::string> f = SplitWhitespace(line);
     EXPECT_EQ(f.size() % 2, 1u);
@@ -239,7 +264,8 @@ TEST_F(LabelE2E, YoloAndBopFollowTheirSpecs) {
   EXPECT_EQ(camera["20"]["cam_K"][8], 1.0);
   EXPECT_EQ(camera["20"]["cam_K"][1], 0.0);
   EXPECT_TRUE(fs::exists(dir / "rgb" / "000020.jpg"));
-  const std::vector<std::string> b3 = SplitLines(ReadTextFile(scene / "labels" / "bbox_3d" / "000020.csv"));
+  const std::vector<std::string> b3 =
+      SplitLines(ReadTextFile(scene / "labels" / "bbox_3d" / "000020.csv"));
   ASSERT_EQ(gt["20"].size(), info["20"].size());
   ASSERT_GE(gt["20"].size(), 1u);
   const std::vector<std::string> first = SplitFields(b3[1], ',');
@@ -289,7 +315,8 @@ TEST_F(LabelE2E, YoloPoseKeypointsAndAMovedDatasetExportsTheSame) {
   const nlohmann::json report = ReadJson(scene / "labels" / "label_report.json");
   EXPECT_EQ(report["annotations"], "annotations.json");
   const fs::path pose = work_.path() / "pose";
-  const CliResult r = RunCli({"export", scene.string(), "--format", "yolo-pose", "--out", pose.string(), "-q"});
+  const CliResult r =
+      RunCli({"export", scene.string(), "--format", "yolo-pose", "--out", pose.string(), "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(ReadTextFile(pose / "dataset.yaml").find("\nkpt_shape: [1, 3]\n"), std::string::npos);
   int with_keypoint = 0;
@@ -312,9 +339,14 @@ TEST_F(LabelE2E, YoloPoseKeypointsAndAMovedDatasetExportsTheSame) {
   EXPECT_FALSE(fs::exists(work_.path() / "none"));
   // The dataset moved to another folder exports the same files.
   const fs::path before = work_.path() / "before", after = work_.path() / "after";
-  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "coco", "--out", before.string(), "-q"}).exit_code, 0);
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "coco", "--out", before.string(), "-q"})
+                .exit_code,
+            0);
   fs::rename(work_.path() / "ds", work_.path() / "moved");
-  ASSERT_EQ(RunCli({"export", (work_.path() / "moved" / "kp").string(), "--format", "coco", "--out", after.string(), "-q"}).exit_code, 0);
+  ASSERT_EQ(RunCli({"export", (work_.path() / "moved" / "kp").string(), "--format", "coco", "--out",
+                    after.string(), "-q"})
+                .exit_code,
+            0);
   EXPECT_EQ(ReadTextFile(before / "annotations" / "instances_train.json"),
             ReadTextFile(after / "annotations" / "instances_train.json"));
 }
@@ -323,7 +355,11 @@ TEST_F(LabelE2E, SemanticExportAndSplitsAndReport) {
   const fs::path scene = CopyScene("b");
   testing::CopyTree(Scene(), scene.parent_path() / "a");
   const fs::path out = work_.path() / "sem";
-  ASSERT_EQ(RunCli({"export", scene.parent_path().string(), "--format", "semantic", "--out", out.string(), "--val", "b", "--every", "30", "--min-visible-fraction", "0.5", "-q"}).exit_code, 0);
+  ASSERT_EQ(
+      RunCli({"export", scene.parent_path().string(), "--format", "semantic", "--out", out.string(),
+              "--val", "b", "--every", "30", "--min-visible-fraction", "0.5", "-q"})
+          .exit_code,
+      0);
   EXPECT_TRUE(fs::exists(out / "train" / "masks" / "a_000030.png"));
   EXPECT_TRUE(fs::exists(out / "val" / "masks" / "b_000030.png"));
   const cv::Mat mask = ReadGrayPng(out / "val" / "masks" / "b_000030.png", 320, 240);
@@ -336,10 +372,14 @@ TEST_F(LabelE2E, SemanticExportAndSplitsAndReport) {
   EXPECT_EQ(report["scenes"][1]["split"], "val");
   EXPECT_TRUE(report["objects_per_class"].contains("stool"));
   // A non-empty output folder is refused, and replaced with --overwrite.
-  testing::ExpectInputError(RunCli({"export", scene.string(), "--format", "coco", "--out", out.string()}),
-                            out.string(), "--overwrite");
+  testing::ExpectInputError(
+      RunCli({"export", scene.string(), "--format", "coco", "--out", out.string()}), out.string(),
+      "--overwrite");
   EXPECT_TRUE(fs::exists(out / "export_report.json"));
-  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "coco", "--out", out.string(), "--overwrite", "-q"}).exit_code, 0);
+  ASSERT_EQ(RunCli({"export", scene.string(), "--format", "coco", "--out", out.string(),
+                    "--overwrite", "-q"})
+                .exit_code,
+            0);
   EXPECT_TRUE(fs::exists(out / "annotations" / "instances_train.json"));
   EXPECT_FALSE(fs::exists(out / "train"));
 }
@@ -347,7 +387,10 @@ TEST_F(LabelE2E, SemanticExportAndSplitsAndReport) {
 TEST_F(LabelE2E, PreviewDrawsTheLabels) {
   const fs::path scene = Scene();
   const fs::path out = work_.path() / "preview";
-  ASSERT_EQ(RunCli({"preview", scene.string(), "--frames", "0,30", "--out", out.string(), "--scale", "1", "-q"}).exit_code, 0);
+  ASSERT_EQ(RunCli({"preview", scene.string(), "--frames", "0,30", "--out", out.string(), "--scale",
+                    "1", "-q"})
+                .exit_code,
+            0);
   ASSERT_TRUE(fs::exists(out / "000030.jpg"));
   EXPECT_FALSE(fs::exists(out / "000010.jpg"));
   // Drawn pixels differ from the colour frame where the objects are, and not in a corner far away.
@@ -359,7 +402,9 @@ TEST_F(LabelE2E, PreviewDrawsTheLabels) {
   cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
   EXPECT_GT(cv::mean(diff, instance > 0)[0], 20.0);
   const fs::path mp4 = work_.path() / "preview.mp4";
-  ASSERT_EQ(RunCli({"preview", scene.string(), "--every", "20", "--out", mp4.string(), "-q"}).exit_code, 0);
+  ASSERT_EQ(
+      RunCli({"preview", scene.string(), "--every", "20", "--out", mp4.string(), "-q"}).exit_code,
+      0);
   EXPECT_GT(fs::file_size(mp4), 1000u);
 }
 

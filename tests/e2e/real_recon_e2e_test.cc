@@ -17,7 +17,8 @@ using testing::TempDir;
 
 fs::path ImportAndIntegrate(const TempDir& dir, const fs::path& capture,
                             std::vector<std::string> import_extra = {}) {
-  std::vector<std::string> args = {"import", capture.string(), "--out", (dir / "ds").string(), "-q"};
+  std::vector<std::string> args = {"import", capture.string(), "--out", (dir / "ds").string(),
+                                   "-q"};
   args.insert(args.end(), import_extra.begin(), import_extra.end());
   testing::CliResult r = RunCli(args);
   EXPECT_EQ(r.exit_code, 0) << r.err;

@@ -44,8 +44,9 @@ std::string StudioE2E::error_;
 
 TEST_F(StudioE2E, ScreenshotShowsTheMesh) {
   const fs::path shot = Scene().parent_path() / "shot.png";
-  const CliResult r = RunShell("xvfb-run -a -s '-screen 0 1280x800x24' " + Quote(testing::CliBinary()) +
-                               " studio " + Quote(Scene().string()) + " --screenshot " + Quote(shot.string()));
+  const CliResult r =
+      RunShell("xvfb-run -a -s '-screen 0 1280x800x24' " + Quote(testing::CliBinary()) +
+               " studio " + Quote(Scene().string()) + " --screenshot " + Quote(shot.string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const cv::Mat image = ReadColorImage(shot);
   ASSERT_EQ(image.cols, 1280);
@@ -53,7 +54,8 @@ TEST_F(StudioE2E, ScreenshotShowsTheMesh) {
   int differing = 0;
   const cv::Vec3b background = image.at<cv::Vec3b>(image.rows - 5, image.cols - 5);
   for (int row = 0; row < image.rows; row += 4)
-    for (int col = 400; col < image.cols; col += 4) differing += image.at<cv::Vec3b>(row, col) != background;
+    for (int col = 400; col < image.cols; col += 4)
+      differing += image.at<cv::Vec3b>(row, col) != background;
   const int samples = (image.rows / 4) * ((image.cols - 400) / 4);
   EXPECT_GT(differing, samples / 10) << "the window looks blank";
   cv::Scalar mean, stddev;
@@ -66,10 +68,13 @@ TEST_F(StudioE2E, MouseAndKeysPlaceABoxOnAnObjectAndSave) {
   // Look at the top of the first object from 1 m: the window centre is on it.
   const Annotations truth = ReadAnnotations(scene / "ground_truth" / "boxes.json");
   const OrientedBox& object = truth.boxes[0].box;
-  const Eigen::Vector3d top = object.center + object.rotation * Eigen::Vector3d(0, 0.45 * object.dimensions.y(), 0);
-  const std::string look = FormatDouble(top.x()) + "," + FormatDouble(top.y()) + "," + FormatDouble(top.z());
-  const CliResult r = RunShell("bash " + Quote((testing::SourceDir() / "tests/e2e/studio_xvfb.sh").string()) + " " +
-                               Quote(testing::CliBinary()) + " " + Quote(scene.string()) + " " + Quote(look) + " 1.0");
+  const Eigen::Vector3d top =
+      object.center + object.rotation * Eigen::Vector3d(0, 0.45 * object.dimensions.y(), 0);
+  const std::string look =
+      FormatDouble(top.x()) + "," + FormatDouble(top.y()) + "," + FormatDouble(top.z());
+  const CliResult r = RunShell(
+      "bash " + Quote((testing::SourceDir() / "tests/e2e/studio_xvfb.sh").string()) + " " +
+      Quote(testing::CliBinary()) + " " + Quote(scene.string()) + " " + Quote(look) + " 1.0");
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   ASSERT_TRUE(fs::exists(scene / "annotations.json")) << r.err;
   const Annotations saved = ReadAnnotations(scene / "annotations.json");
@@ -77,7 +82,8 @@ TEST_F(StudioE2E, MouseAndKeysPlaceABoxOnAnObjectAndSave) {
   const OrientedBox& box = saved.boxes[0].box;
   // It stands on that object: upright, its bottom face centre on the object's surface.
   EXPECT_GT((box.rotation * Eigen::Vector3d::UnitY()).y(), 0.999);
-  const Eigen::Vector3d bottom = box.center - box.rotation * Eigen::Vector3d(0, box.dimensions.y() / 2, 0);
+  const Eigen::Vector3d bottom =
+      box.center - box.rotation * Eigen::Vector3d(0, box.dimensions.y() / 2, 0);
   EXPECT_TRUE(object.Contains(bottom, 0.02)) << "bottom at " << bottom.transpose();
   EXPECT_EQ(saved.boxes[0].class_id, 0);
   EXPECT_FALSE(fs::exists(scene / "annotations.autosave.json"));

@@ -1,9 +1,8 @@
 #include "testing/testing.h"
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -98,8 +97,8 @@ CliResult RunShell(const std::string& shell_command) {
 std::string MakeSynthScene(const fs::path& dir, int seed, int frames,
                            const std::vector<std::vector<std::string>>& extra) {
   std::vector<std::vector<std::string>> runs = {
-      {"synth", (dir / "cap").string(), "--seed", std::to_string(seed), "--frames", std::to_string(frames),
-       "--width", "320", "--height", "240", "-q"},
+      {"synth", (dir / "cap").string(), "--seed", std::to_string(seed), "--frames",
+       std::to_string(frames), "--width", "320", "--height", "240", "-q"},
       {"import", (dir / "cap").string(), "--out", (dir / "ds").string(), "-q"},
       {"integrate", (dir / "ds").string(), "-q"}};
   for (std::vector<std::string> args : extra) {

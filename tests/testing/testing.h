@@ -45,7 +45,8 @@ std::string Quote(const std::string& argument);
 
 // Expects a bad-input failure: exit status 2 and a last stderr line "scenelabel: error: ..."
 // that names `file` and contains `fragment`.
-void ExpectInputError(const CliResult& result, const std::string& file, const std::string& fragment);
+void ExpectInputError(const CliResult& result, const std::string& file,
+                      const std::string& fragment);
 
 // `synth` a small capture (320x240 colour, default depth) into <dir>/cap, import it into <dir>/ds
 // and integrate it; `extra` commands run after, each with <dir>/ds appended. Returns the stderr

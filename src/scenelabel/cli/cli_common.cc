@@ -16,7 +16,8 @@ std::vector<int> ParseFrameList(const std::string& text, const std::string& opti
     const std::optional<long long> last =
         dash == std::string::npos ? first : ParseInt(item.substr(dash + 1));
     if (!first || !last || *first < 0 || *last < *first || *last - *first > 10000000) {
-      throw InputError(option, "", "expected frame numbers and ranges like 0-99,150, got '" + item + "'");
+      throw InputError(option, "",
+                       "expected frame numbers and ranges like 0-99,150, got '" + item + "'");
     }
     for (long long f = *first; f <= *last; ++f) frames.push_back(static_cast<int>(f));
   }

@@ -42,9 +42,7 @@ void AddTrajectory(CLI::App* eval) {
     const Trajectory est = ReadTrajectory(args->estimated);
     const Trajectory gt = ReadTrajectory(args->truth);
     const TrajectoryMetrics m = EvaluateTrajectory(est, gt, args->options);
-    auto opt = [](const std::optional<double>& v, double scale) {
-      return v ? *v * scale : -1.0;
-    };
+    auto opt = [](const std::optional<double>& v, double scale) { return v ? *v * scale : -1.0; };
     if (args->json) {
       const nlohmann::json j = {{"matched", m.matched},
                                 {"association", m.association},
@@ -73,7 +71,8 @@ void AddTrajectory(CLI::App* eval) {
       std::printf("RPE per metre      %.2f %% translation, %.3f deg/m rotation (%.2f m segments)\n",
                   100 * *m.rpe_trans_per_m, *m.rpe_rot_deg_per_m, args->options.rpe_distance_m);
     } else {
-      std::printf("RPE per metre      n/a (path shorter than %.2f m)\n", args->options.rpe_distance_m);
+      std::printf("RPE per metre      n/a (path shorter than %.2f m)\n",
+                  args->options.rpe_distance_m);
     }
     if (m.rpe_trans_m_per_s) {
       std::printf("RPE per second     %.2f cm/s translation, %.3f deg/s rotation\n",
@@ -118,11 +117,11 @@ void AddMesh(CLI::App* eval) {
     }
     if (!scene.empty()) {
       const SceneLayout layout(scene);
-      if (reference.empty()) reference = layout.GroundTruthDir() / "scene.ply";
+      if (reference.empty()) reference = layout.GroundTruth().SceneMesh();
       // The observed part of the reference: what the true (else the estimated) cameras saw.
-      const Trajectory t = ReadTrajectory(fs::exists(layout.GroundTruthFrames())
-                                              ? layout.GroundTruthFrames()
-                                              : layout.TrajectoryLog());
+      const Trajectory t =
+          ReadTrajectory(fs::exists(layout.GroundTruthFrames()) ? layout.GroundTruthFrames()
+                                                                : layout.TrajectoryLog());
       for (size_t i = 0; i < t.poses.size(); i += 3) poses.push_back(t.poses[i].world_from_camera);
       camera = ReadCameraIntrinsics(layout.Intrinsics()).DepthCamera();
     }
@@ -164,7 +163,7 @@ void AddLabels(CLI::App* eval) {
     options.labelme = args->labelme;
     options.gt_instances = args->gt;
     if (args->gt.empty() && args->labelme.empty())
-      options.gt_instances = SceneLayout(args->scene).GroundTruthDir() / "instance";
+      options.gt_instances = SceneLayout(args->scene).GroundTruth().InstanceDir();
     const LabelEvalResult r = EvaluateLabels(args->scene, options);
     if (!args->json) {
       std::fputs(FormatLabelTable(r).c_str(), stdout);
@@ -177,9 +176,13 @@ void AddLabels(CLI::App* eval) {
                         {"mean_of_classes_box_iou", r.mean_of_classes_box},
                         {"classes", nlohmann::json::array()}};
     for (const ClassScore& c : r.classes) {
-      j["classes"].push_back({{"class_id", c.class_id}, {"name", c.name}, {"samples", c.samples},
-                              {"mask_iou_mean", c.mask_iou_mean}, {"mask_iou_std", c.mask_iou_std},
-                              {"box_iou_mean", c.box_iou_mean}, {"box_iou_std", c.box_iou_std}});
+      j["classes"].push_back({{"class_id", c.class_id},
+                              {"name", c.name},
+                              {"samples", c.samples},
+                              {"mask_iou_mean", c.mask_iou_mean},
+                              {"mask_iou_std", c.mask_iou_std},
+                              {"box_iou_mean", c.box_iou_mean},
+                              {"box_iou_std", c.box_iou_std}});
     }
     std::printf("%s\n", j.dump(2).c_str());
   });

@@ -19,10 +19,13 @@ void AddExportCommand(CLI::App& app) {
   auto args = std::make_shared<Args>();
   ExportOptions& o = args->options;
   CLI::App* cmd = app.add_subcommand(
-      "export", "Write a labelled dataset as COCO, YOLO (boxes, polygons, keypoints), BOP or semantic PNGs");
-  cmd->add_option("dataset", args->dataset, "A dataset folder of labelled scenes, or one scene")->required();
+      "export",
+      "Write a labelled dataset as COCO, YOLO (boxes, polygons, keypoints), BOP or semantic PNGs");
+  cmd->add_option("dataset", args->dataset, "A dataset folder of labelled scenes, or one scene")
+      ->required();
   std::string formats;
-  for (const ExportFormatInfo& f : ExportFormats()) formats += "\n  " + f.name + ": " + f.description;
+  for (const ExportFormatInfo& f : ExportFormats())
+    formats += "\n  " + f.name + ": " + f.description;
   cmd->add_option("--format", args->format, "One of:" + formats)->required();
   cmd->add_option("--out", args->out, "Output folder (must be empty or absent)")->required();
   cmd->add_option("--val", args->val, "Scenes for the val split, by folder name: a,b,...");

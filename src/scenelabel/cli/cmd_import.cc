@@ -1,3 +1,4 @@
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,7 +51,7 @@ void AddImportCommand(CLI::App& app) {
       LogInfo("imported " + capture + " (" + result.format + ") -> " + result.scene.string() +
               ": " + std::to_string(result.num_frames) + " frames" +
               (result.has_color ? "" : ", depth only") + " in " +
-              std::to_string(static_cast<int>(result.seconds + 0.5)) + " s");
+              std::to_string(std::lround(result.seconds)) + " s");
     }
   });
 }

@@ -40,7 +40,8 @@ void AddIntegrateCommand(CLI::App& app) {
   cmd->add_option("--keyframe-distance", o.mapping.keyframe_translation_m,
                   "New keyframe after this many metres")
       ->capture_default_str();
-  cmd->add_option("--voxel-size", o.tsdf.voxel_size, "TSDF voxel size, metres")->capture_default_str();
+  cmd->add_option("--voxel-size", o.tsdf.voxel_size, "TSDF voxel size, metres")
+      ->capture_default_str();
   cmd->add_option("--truncation", o.tsdf.truncation_voxels, "TSDF truncation, voxels")
       ->capture_default_str();
   cmd->add_option("--max-depth", o.tsdf.max_depth, "Ignore depth beyond this, metres")

@@ -26,7 +26,8 @@ void AddLabelCommand(CLI::App& app) {
       "label",
       "Project the 3D annotations into every colour frame: labels/instance, semantic, bbox_2d, "
       "bbox_3d, keypoints (FORMATS.md section 4)");
-  cmd->add_option("scenes", args->paths, "Integrated scene folders, or dataset folders of them")->required();
+  cmd->add_option("scenes", args->paths, "Integrated scene folders, or dataset folders of them")
+      ->required();
   cmd->add_option("--annotations", args->annotations,
                   "Annotation file (default <scene>/annotations.json; one scene only)");
   cmd->add_option("--frames", args->frames, "Frames to label, e.g. 0-99,150 (default all)");
@@ -55,7 +56,8 @@ void AddLabelCommand(CLI::App& app) {
       for (const fs::path& scene : ScenesIn(path)) scenes.push_back(scene);
     if (!args->annotations.empty()) {
       if (scenes.size() != 1)
-        throw InputError("--annotations", "", "expected one scene with an explicit annotation file");
+        throw InputError("--annotations", "",
+                         "expected one scene with an explicit annotation file");
       options.annotations = args->annotations;
     }
     for (const fs::path& scene : scenes) {
@@ -67,7 +69,7 @@ void AddLabelCommand(CLI::App& app) {
                     scene.string().c_str(), r.frames_labelled, r.frames_dropped, r.objects,
                     r.seconds_geometry, r.seconds_labels,
                     r.seconds_labels > 0 ? r.frames_labelled / r.seconds_labels : 0.0,
-                    (scene / "labels").string().c_str());
+                    SceneLayout(scene).LabelsDir().string().c_str());
       LogInfo(line);
     }
   });

@@ -20,7 +20,8 @@ void AddPreviewCommand(CLI::App& app) {
   cmd->add_option("--out", args->out, "Folder for JPEGs, or a .mp4 file (default <scene>/preview)");
   cmd->add_option("--frames", args->frames, "Frames to draw, e.g. 0-99,150 (default all labelled)");
   cmd->add_option("--every", args->options.every, "Every N-th of them")->capture_default_str();
-  cmd->add_option("--scale", args->options.scale, "Output size relative to the frames")->capture_default_str();
+  cmd->add_option("--scale", args->options.scale, "Output size relative to the frames")
+      ->capture_default_str();
   cmd->callback([args]() {
     PreviewOptions options = args->options;
     options.out = args->out;

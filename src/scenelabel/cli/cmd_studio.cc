@@ -14,10 +14,13 @@ void AddStudioCommand(CLI::App& app) {
     StudioOptions options;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("studio", "Open the 3D annotation window on an integrated scene");
+  CLI::App* cmd =
+      app.add_subcommand("studio", "Open the 3D annotation window on an integrated scene");
   cmd->add_option("scene", args->scene, "An integrated scene folder")->required();
-  cmd->add_option("--size", args->options.width, "Window width (height = width * 5 / 8)")->capture_default_str();
-  cmd->add_option("--screenshot", args->screenshot, "Render a few frames, save the window as PNG, exit");
+  cmd->add_option("--size", args->options.width, "Window width (height = width * 5 / 8)")
+      ->capture_default_str();
+  cmd->add_option("--screenshot", args->screenshot,
+                  "Render a few frames, save the window as PNG, exit");
   cmd->add_option("--look-at", args->look_at, "Start looking at x,y,z (scene coordinates)");
   cmd->add_option("--distance", args->options.distance, "... from this distance, metres");
   cmd->add_flag("--preview", args->options.show_preview, "Open the frame preview panel");
@@ -25,7 +28,8 @@ void AddStudioCommand(CLI::App& app) {
                   "Print the mean frame time over this many frames, then exit (benchmarks)");
   cmd->callback([args]() {
     StudioOptions options = args->options;
-    if (options.width < 320 || options.width > 8192) throw InputError("--size", "", "expected a width in 320..8192");
+    if (options.width < 320 || options.width > 8192)
+      throw InputError("--size", "", "expected a width in 320..8192");
     options.height = options.width * 5 / 8;
     options.screenshot = args->screenshot;
     if (!args->look_at.empty()) {

@@ -1,5 +1,6 @@
 // scenelabel: turns handheld RGB-D scans into labelled datasets. See README.md.
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <cstdio>
 #include <exception>
 
@@ -8,7 +9,9 @@
 #include "scenelabel/util/log.h"
 #include "scenelabel/version.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+int Run(int argc, char** argv) {
   CLI::App app{"scenelabel: turn a handheld RGB-D scan into a labelled training dataset"};
   app.set_version_flag("--version", std::string("scenelabel ") + scenelabel::kVersion);
   app.require_subcommand(1);
@@ -46,4 +49,20 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // A file size limit (ulimit -f) then fails the write like a full disk does (EFBIG), with the
+  // file named, instead of killing the process mid-write.
+  std::signal(SIGXFSZ, SIG_IGN);
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {  // setting up the commands failed: a bug, not bad input
+    std::fprintf(stderr, "scenelabel: internal error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "scenelabel: internal error\n");
+  }
+  return 1;
 }

@@ -39,9 +39,10 @@ double Diameter(const std::vector<Eigen::Vector3f>& points) {
   const int n = 256;
   for (int i = 0; i < n; ++i) {
     // Fibonacci sphere directions.
-    const double z = 1.0 - (2.0 * i + 1.0) / n, r = std::sqrt(1.0 - z * z), phi = 2.399963229728653 * i;
-    const Eigen::Vector3f d(static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)),
-                            static_cast<float>(z));
+    const double z = 1.0 - (2.0 * i + 1.0) / n, r = std::sqrt(1.0 - z * z),
+                 phi = 2.399963229728653 * i;
+    const Eigen::Vector3f d(static_cast<float>(r * std::cos(phi)),
+                            static_cast<float>(r * std::sin(phi)), static_cast<float>(z));
     size_t best = 0;
     for (size_t p = 1; p < points.size(); ++p)
       if (points[p].dot(d) > points[best].dot(d)) best = p;
@@ -62,7 +63,8 @@ class BopExporter : public Exporter {
     for (const std::string& split : dataset.splits) CreateDirectories(dataset.root / split);
     int next = 1;
     for (const ExportScene& scene : *dataset.scenes)
-      for (const LabelInstance& inst : scene.instances) obj_ids_[{scene.index, inst.value - 1}] = next++;
+      for (const LabelInstance& inst : scene.instances)
+        obj_ids_[{scene.index, inst.value - 1}] = next++;
   }
 
   void BeginScene(const ExportScene& scene) override {
@@ -86,18 +88,22 @@ class BopExporter : public Exporter {
       const ExportObject& o = frame.objects[i];
       if (!o.has_pose) continue;
       const std::string gt = FrameStem(static_cast<int>(written.objects.size()));
-      WriteLabelPng(dir / "mask_visib" / (im + "_" + gt + ".png"), o.mask * 255);
+      std::string mask_name = im;
+      mask_name.append("_").append(gt).append(".png");
+      WriteLabelPng(dir / "mask_visib" / mask_name, o.mask * 255);
       const cv::Mat whole = WholeMask(scene, o);
-      WriteLabelPng(dir / "mask" / (im + "_" + gt + ".png"), whole * 255);
+      WriteLabelPng(dir / "mask" / mask_name, whole * 255);
       written.data.push_back(cv::countNonZero(whole));
       written.objects.push_back(static_cast<int>(i));
     }
     return written;
   }
 
-  void AddFrame(const ExportScene& scene, const ExportFrame& frame, const WrittenFrame& written) override {
+  void AddFrame(const ExportScene& scene, const ExportFrame& frame,
+                const WrittenFrame& written) override {
     const std::string im = std::to_string(frame.frame.frame);
-    scene_camera_[im] = {{"cam_K", RowMajor(scene.intrinsics.color.K())}, {"depth_scale", DepthScale(scene)}};
+    scene_camera_[im] = {{"cam_K", RowMajor(scene.intrinsics.color.K())},
+                         {"depth_scale", DepthScale(scene)}};
     nlohmann::json gt = nlohmann::json::array(), info = nlohmann::json::array();
     for (size_t g = 0; g < written.objects.size(); ++g) {
       const ExportObject& o = frame.objects[written.objects[g]];
@@ -107,7 +113,8 @@ class BopExporter : public Exporter {
                     {"cam_t_m2c", {t.x(), t.y(), t.z()}},
                     {"instance", o.instance},
                     {"class_id", o.class_id},
-                    {"box_dimensions_mm", {1000 * o.dimensions.x(), 1000 * o.dimensions.y(), 1000 * o.dimensions.z()}}});
+                    {"box_dimensions_mm",
+                     {1000 * o.dimensions.x(), 1000 * o.dimensions.y(), 1000 * o.dimensions.z()}}});
       const long long all = std::max<long long>(o.area, written.data[g].get<long long>());
       info.push_back({{"bbox_obj", Xywh(o.amodal)},
                       {"bbox_visib", Xywh(o.box)},
@@ -127,7 +134,9 @@ class BopExporter : public Exporter {
     WriteJsonFile(dir / "scene_gt_info.json", scene_gt_info_);
   }
 
-  void Finish() override { WriteJsonFile(dataset().root / "models" / "models_info.json", models_info_); }
+  void Finish() override {
+    WriteJsonFile(dataset().root / "models" / "models_info.json", models_info_);
+  }
 
  private:
   struct Model {
@@ -139,14 +148,17 @@ class BopExporter : public Exporter {
   }
   static std::string ImageStem(const ExportFrame& frame) { return FrameStem(frame.frame.frame); }
   // Depth PNG values are in 1 / depth_scale metres; BOP's depth_scale is the mm per unit.
-  static double DepthScale(const ExportScene& scene) { return 1000.0 / scene.intrinsics.depth_scale; }
+  static double DepthScale(const ExportScene& scene) {
+    return 1000.0 / scene.intrinsics.depth_scale;
+  }
 
   // models/obj_<id>.ply in mm and its models_info entry, from labels/objects/<k>.ply.
   void WriteModel(const ExportScene& scene, const LabelInstance& inst) {
     const fs::path source = scene.layout.Labels().ObjectMesh(inst.value - 1);
     if (!fs::exists(source)) {
-      throw InputError(source.string(), "", "expected the object's geometry (labels of an older "
-                                            "`scenelabel label`? run it again)");
+      throw InputError(source.string(), "",
+                       "expected the object's geometry (labels of an older "
+                       "`scenelabel label`? run it again)");
     }
     Mesh mesh = ReadMesh(source);
     const int obj_id = obj_ids_.at({scene.index, inst.value - 1});
@@ -158,12 +170,17 @@ class BopExporter : public Exporter {
       hi = hi.cwiseMax(v);
     }
     WriteMesh(dataset().root / "models" / ("obj_" + FrameStem(obj_id) + ".ply"), mesh);
-    models_info_[std::to_string(obj_id)] = {
-        {"diameter", Diameter(mesh.vertices)},
-        {"min_x", lo.x()}, {"min_y", lo.y()}, {"min_z", lo.z()},
-        {"size_x", hi.x() - lo.x()}, {"size_y", hi.y() - lo.y()}, {"size_z", hi.z() - lo.z()},
-        {"class_id", inst.class_id}, {"name", dataset().Class(inst.class_id).name},
-        {"scene", scene.name}, {"instance", inst.value - 1}};
+    models_info_[std::to_string(obj_id)] = {{"diameter", Diameter(mesh.vertices)},
+                                            {"min_x", lo.x()},
+                                            {"min_y", lo.y()},
+                                            {"min_z", lo.z()},
+                                            {"size_x", hi.x() - lo.x()},
+                                            {"size_y", hi.y() - lo.y()},
+                                            {"size_z", hi.z() - lo.z()},
+                                            {"class_id", inst.class_id},
+                                            {"name", dataset().Class(inst.class_id).name},
+                                            {"scene", scene.name},
+                                            {"instance", inst.value - 1}};
   }
 
   // The object's whole silhouette in the frame: its model drawn alone (CV_8UC1, 1 inside).
@@ -173,11 +190,13 @@ class BopExporter : public Exporter {
     const auto model = models_.find(o.instance);
     if (model == models_.end()) return mask;
     RasterImage& image = images_.local();
-    if (image.width != camera.width || image.height != camera.height) image.Reset(camera.width, camera.height);
+    if (image.width != camera.width || image.height != camera.height)
+      image.Reset(camera.width, camera.height);
     // The amodal box bounds the in-box geometry's own mask; a pixel of margin covers centroids
     // that fall just outside it.
     PixelWindow window{std::max(0, o.amodal.x_min - 2), std::max(0, o.amodal.y_min - 2),
-                       std::min(camera.width, o.amodal.x_max + 2), std::min(camera.height, o.amodal.y_max + 2)};
+                       std::min(camera.width, o.amodal.x_max + 2),
+                       std::min(camera.height, o.amodal.y_max + 2)};
     if (window.col1 <= window.col0 || window.row1 <= window.row0) return mask;
     image.Clear(window);
     model->second.rasterizer->Render(camera, o.camera_from_box.Inverse(), &image, &window);
@@ -188,12 +207,13 @@ class BopExporter : public Exporter {
   }
 
   // depth/<im>.png: the frame's depth PNG resized to the colour size (nearest pixel).
-  static void WriteDepth(const ExportScene& scene, const ExportFrame& frame, const fs::path& target) {
+  static void WriteDepth(const ExportScene& scene, const ExportFrame& frame,
+                         const fs::path& target) {
     const fs::path source = scene.layout.DepthPath(frame.frame.stem);
     const cv::Mat depth = ReadDepthPng(source);
     cv::Mat full;
-    cv::resize(depth, full, cv::Size(scene.intrinsics.color.width, scene.intrinsics.color.height), 0, 0,
-               cv::INTER_NEAREST);
+    cv::resize(depth, full, cv::Size(scene.intrinsics.color.width, scene.intrinsics.color.height),
+               0, 0, cv::INTER_NEAREST);
     WriteLabelPng(target, full);
   }
 

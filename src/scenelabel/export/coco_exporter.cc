@@ -30,16 +30,22 @@ class CocoExporter : public Exporter {
     WrittenFrame written;
     written.objects = AllObjects(frame);
     written.data = nlohmann::json::array();
-    for (const ExportObject& o : frame.objects) written.data.push_back(EncodeRleCounts(MaskRuns(o.mask)));
+    for (const ExportObject& o : frame.objects)
+      written.data.push_back(EncodeRleCounts(MaskRuns(o.mask)));
     return written;
   }
 
-  void AddFrame(const ExportScene& scene, const ExportFrame& frame, const WrittenFrame& written) override {
+  void AddFrame(const ExportScene& scene, const ExportFrame& frame,
+                const WrittenFrame& written) override {
     const int w = scene.intrinsics.color.width, h = scene.intrinsics.color.height;
     nlohmann::json& file = files_.at(scene.split);
     const long long image_id = next_image_id_++;
-    file["images"].push_back({{"id", image_id}, {"file_name", FileName(scene, frame)}, {"width", w},
-                              {"height", h}, {"scene", scene.name}, {"frame", frame.frame.frame}});
+    file["images"].push_back({{"id", image_id},
+                              {"file_name", FileName(scene, frame)},
+                              {"width", w},
+                              {"height", h},
+                              {"scene", scene.name},
+                              {"frame", frame.frame.frame}});
     for (size_t i = 0; i < frame.objects.size(); ++i) {
       const ExportObject& o = frame.objects[i];
       nlohmann::json a = {{"id", next_annotation_id_++},
@@ -63,7 +69,8 @@ class CocoExporter : public Exporter {
 
   void Finish() override {
     for (const auto& [split, file] : files_)
-      WriteTextFile(dataset().root / "annotations" / ("instances_" + split + ".json"), file.dump() + "\n");
+      WriteTextFile(dataset().root / "annotations" / ("instances_" + split + ".json"),
+                    file.dump() + "\n");
   }
 
  private:
@@ -74,7 +81,8 @@ class CocoExporter : public Exporter {
   nlohmann::json Categories() const {
     nlohmann::json categories = nlohmann::json::array();
     for (const ExportClass& c : dataset().classes) {
-      nlohmann::json entry = {{"id", c.class_id + 1}, {"name", c.name}, {"supercategory", "object"}};
+      nlohmann::json entry = {
+          {"id", c.class_id + 1}, {"name", c.name}, {"supercategory", "object"}};
       if (c.num_keypoints > 0) {
         nlohmann::json names = nlohmann::json::array();
         for (int k = 0; k < c.num_keypoints; ++k) names.push_back("kp" + std::to_string(k));

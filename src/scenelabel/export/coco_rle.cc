@@ -49,7 +49,8 @@ std::vector<long long> DecodeRleCounts(const std::string& counts) {
     int k = 0;
     bool more = true;
     while (more) {
-      if (p >= counts.size() || k > 12) throw InputError("", "segmentation", "expected COCO RLE counts");
+      if (p >= counts.size() || k > 12)
+        throw InputError("", "segmentation", "expected COCO RLE counts");
       const long long c = static_cast<long long>(counts[p]) - 48;
       if (c < 0 || c > 63) throw InputError("", "segmentation", "expected COCO RLE counts");
       x |= (c & 0x1f) << (5 * k);
@@ -70,9 +71,11 @@ cv::Mat RunsToMask(const std::vector<long long>& runs, int height, int width) {
   const long long total = 1LL * height * width;
   bool value = false;
   for (long long run : runs) {
-    if (run < 0 || pos + run > total) throw InputError("", "segmentation", "expected runs that fit the image");
+    if (run < 0 || pos + run > total)
+      throw InputError("", "segmentation", "expected runs that fit the image");
     if (value) {
-      for (long long i = pos; i < pos + run; ++i) mask.at<uint8_t>(static_cast<int>(i % height), static_cast<int>(i / height)) = 1;
+      for (long long i = pos; i < pos + run; ++i)
+        mask.at<uint8_t>(static_cast<int>(i % height), static_cast<int>(i / height)) = 1;
     }
     pos += run;
     value = !value;

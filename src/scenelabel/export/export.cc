@@ -25,7 +25,8 @@ void ExportOptions::Validate() const {
   FindExportFormat(format);
   if (out.empty()) throw InputError("--out", "", "expected an output folder");
   if (every < 1) throw InputError("--every", "", "expected an integer >= 1");
-  if (!(val_fraction >= 0 && val_fraction <= 1)) throw InputError("--val-fraction", "", "expected a number in 0..1");
+  if (!(val_fraction >= 0 && val_fraction <= 1))
+    throw InputError("--val-fraction", "", "expected a number in 0..1");
   if (!(min_visible_fraction >= 0 && min_visible_fraction <= 1))
     throw InputError("--min-visible-fraction", "", "expected a number in 0..1");
   if (!val_scenes.empty() && val_fraction > 0)
@@ -116,14 +117,16 @@ std::vector<ExportClass> CollectClasses(const std::vector<ExportScene>& scenes) 
   for (const ExportScene& s : scenes) {
     const fs::path metadata = s.layout.FindMetadata();
     if (metadata.empty()) continue;
-    for (const ClassInfo& c : ReadMetadata(metadata).classes) classes[c.class_id] = {c.class_id, c.name, 0, 0};
+    for (const ClassInfo& c : ReadMetadata(metadata).classes)
+      classes[c.class_id] = {c.class_id, c.name, 0, 0};
     break;
   }
   for (const ExportScene& s : scenes) {
     for (const LabelInstance& i : s.instances) {
       ExportClass& c = classes[i.class_id];
       c.class_id = i.class_id;
-      if (c.name.empty()) c.name = i.class_name.empty() ? "class_" + std::to_string(i.class_id) : i.class_name;
+      if (c.name.empty())
+        c.name = i.class_name.empty() ? "class_" + std::to_string(i.class_id) : i.class_name;
       c.num_keypoints = std::max(c.num_keypoints, static_cast<int>(i.keypoints.size()));
     }
   }
@@ -169,7 +172,8 @@ ExportFrame ReadExportFrame(const ExportScene& scene, const LabelledFrame& frame
   for (const Bbox3dRow& r : ReadBbox3dCsv(labels.Bbox3dCsv(frame.stem))) boxes3d[r.instance] = r;
   std::map<int, KeypointRow> keypoints;
   if (fs::exists(labels.KeypointsCsv(frame.stem)))
-    for (const KeypointRow& r : ReadKeypointsCsv(labels.KeypointsCsv(frame.stem))) keypoints[r.index] = r;
+    for (const KeypointRow& r : ReadKeypointsCsv(labels.KeypointsCsv(frame.stem)))
+      keypoints[r.index] = r;
   for (const Bbox2dRow& row : ReadBbox2dCsv(labels.Bbox2dCsv(frame.stem))) {
     if (row.visible_fraction < options.min_visible_fraction) {
       ++*skipped;
@@ -204,10 +208,12 @@ struct ExportCounts {
 };
 
 // Writes one scene: its frames in parallel, then AddFrame in frame order.
-void WriteExportScene(const ExportScene& scene, const ExportDataset& dataset, const ExportOptions& options,
-                  Exporter* exporter, Progress* progress, ExportResult* result, ExportCounts* counts) {
+void WriteExportScene(const ExportScene& scene, const ExportDataset& dataset,
+                      const ExportOptions& options, Exporter* exporter, Progress* progress,
+                      ExportResult* result, ExportCounts* counts) {
   for (const DroppedFrame& d : scene.dropped)
-    counts->skipped_frames.push_back({{"scene", scene.name}, {"frame", d.frame}, {"reason", d.reason}});
+    counts->skipped_frames.push_back(
+        {{"scene", scene.name}, {"frame", d.frame}, {"reason", d.reason}});
   exporter->BeginScene(scene);
   std::vector<ExportFrame> frames(scene.frames.size());
   std::vector<WrittenFrame> written(scene.frames.size());
@@ -254,8 +260,9 @@ void WriteExportReport(const fs::path& dataset_path, const ExportDataset& datase
       {"images", result.images},
       {"objects", result.objects},
       {"objects_per_class", per_class},
-      {"skipped_objects", {{"count", result.skipped_objects},
-                           {"reason", "visible fraction below " + FormatDouble(options.min_visible_fraction)}}},
+      {"skipped_objects",
+       {{"count", result.skipped_objects},
+        {"reason", "visible fraction below " + FormatDouble(options.min_visible_fraction)}}},
       {"skipped_frames", counts.skipped_frames},
       {"every", options.every}};
   WriteJsonFile(dataset.root / "export_report.json", report);

@@ -16,7 +16,7 @@
 namespace scenelabel {
 
 struct ExportOptions {
-  std::string format = "coco";          // a name from registry.h
+  std::string format = "coco";  // a name from registry.h
   std::filesystem::path out;
   std::vector<std::string> val_scenes;  // scene folder names that go to the val split
   double val_fraction = 0.0;            // else this fraction of the scenes (the last ones by name)

@@ -52,7 +52,7 @@ struct ExportObject {
   PixelBox box, amodal;
   double visible_fraction = 1.0;
   bool truncated = false;
-  cv::Mat mask;  // CV_8UC1, 1 = visible pixel of this object; released after WriteFrame
+  cv::Mat mask;           // CV_8UC1, 1 = visible pixel of this object; released after WriteFrame
   bool has_pose = false;  // bbox_3d has the object
   Rigid3d camera_from_box;
   Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();
@@ -69,8 +69,8 @@ struct ExportFrame {
 };
 
 struct ExportDataset {
-  std::filesystem::path root;  // write here (the staging folder)
-  std::filesystem::path out;   // where it will be (for paths written into files)
+  std::filesystem::path root;       // write here (the staging folder)
+  std::filesystem::path out;        // where it will be (for paths written into files)
   std::vector<std::string> splits;  // "train", and "val" when any scene is in val
   std::vector<ExportClass> classes;
   const std::vector<ExportScene>* scenes = nullptr;
@@ -80,6 +80,8 @@ struct ExportDataset {
 
 // What one WriteFrame wrote: the objects (indices into ExportFrame::objects) that went into the
 // export, and anything the format keeps for AddFrame.
+// (The implicit moves of nlohmann::json are not noexcept.)
+// NOLINTNEXTLINE(bugprone-exception-escape)
 struct WrittenFrame {
   std::vector<int> objects;
   nlohmann::json data;

@@ -26,14 +26,16 @@ const std::vector<ExportFormatInfo>& ExportFormats() {
 
 std::string ExportFormatNames(const std::string& separator) {
   std::string names;
-  for (const ExportFormatInfo& f : ExportFormats()) names += (names.empty() ? "" : separator) + f.name;
+  for (const ExportFormatInfo& f : ExportFormats())
+    names += (names.empty() ? "" : separator) + f.name;
   return names;
 }
 
 const ExportFormatInfo& FindExportFormat(const std::string& name) {
   for (const ExportFormatInfo& f : ExportFormats())
     if (f.name == name) return f;
-  throw InputError("--format", "", "expected one of " + ExportFormatNames(", ") + ", got '" + name + "'");
+  throw InputError("--format", "",
+                   "expected one of " + ExportFormatNames(", ") + ", got '" + name + "'");
 }
 
 }  // namespace scenelabel

@@ -25,7 +25,8 @@ class SemanticExporter : public Exporter {
     const int w = scene.intrinsics.color.width, h = scene.intrinsics.color.height;
     PlaceImage(scene, frame, dataset().root / scene.split / "images" / (name + ".jpg"));
     cv::Mat semantic = cv::Mat::zeros(h, w, CV_8UC1);
-    for (const ExportObject& o : frame.objects) semantic.setTo(cv::Scalar(std::min(255, o.class_id + 1)), o.mask);
+    for (const ExportObject& o : frame.objects)
+      semantic.setTo(cv::Scalar(std::min(255, o.class_id + 1)), o.mask);
     WriteLabelPng(dataset().root / scene.split / "masks" / (name + ".png"), semantic);
     return {AllObjects(frame), nullptr};
   }

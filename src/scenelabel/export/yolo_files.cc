@@ -9,8 +9,10 @@
 namespace scenelabel {
 
 std::string YoloBox(const PixelBox& b, int w, int h) {
-  return FormatDouble(0.5 * (b.x_min + b.x_max) / w) + ' ' + FormatDouble(0.5 * (b.y_min + b.y_max) / h) +
-         ' ' + FormatDouble(double(b.x_max - b.x_min) / w) + ' ' + FormatDouble(double(b.y_max - b.y_min) / h);
+  return FormatDouble(0.5 * (b.x_min + b.x_max) / w) + ' ' +
+         FormatDouble(0.5 * (b.y_min + b.y_max) / h) + ' ' +
+         FormatDouble(double(b.x_max - b.x_min) / w) + ' ' +
+         FormatDouble(double(b.y_max - b.y_min) / h);
 }
 
 void YoloExporterBase::Begin(const ExportDataset& dataset) {
@@ -21,7 +23,8 @@ void YoloExporterBase::Begin(const ExportDataset& dataset) {
   }
 }
 
-WrittenFrame YoloExporterBase::WriteFrame(const ExportScene& scene, const ExportFrame& frame) const {
+WrittenFrame YoloExporterBase::WriteFrame(const ExportScene& scene,
+                                          const ExportFrame& frame) const {
   const std::string name = FlatFrameName(scene, frame);
   PlaceImage(scene, frame, dataset().root / "images" / scene.split / (name + ".jpg"));
   WrittenFrame written;
@@ -42,7 +45,8 @@ void YoloExporterBase::Finish() {
   yaml << "# written by scenelabel export --format " << FormatName() << "\n";
   yaml << "path: " << YamlQuote(dataset().out.string()) << "\n";
   yaml << "train: images/train\n";
-  const bool has_val = std::find(dataset().splits.begin(), dataset().splits.end(), "val") != dataset().splits.end();
+  const bool has_val =
+      std::find(dataset().splits.begin(), dataset().splits.end(), "val") != dataset().splits.end();
   if (has_val) {
     yaml << "val: images/val\n";
   } else {
@@ -50,7 +54,8 @@ void YoloExporterBase::Finish() {
   }
   yaml << ExtraYaml();
   yaml << "names:\n";
-  for (const ExportClass& c : dataset().classes) yaml << "  " << c.index << ": " << YamlQuote(c.name) << "\n";
+  for (const ExportClass& c : dataset().classes)
+    yaml << "  " << c.index << ": " << YamlQuote(c.name) << "\n";
   WriteTextFile(dataset().root / "dataset.yaml", yaml.str());
 }
 

@@ -17,9 +17,10 @@ class YoloPoseExporter : public YoloExporterBase {
     YoloExporterBase::Begin(dataset);
     for (const ExportClass& c : dataset.classes) keypoints_ = std::max(keypoints_, c.num_keypoints);
     if (keypoints_ == 0) {
-      throw InputError(dataset.scenes->front().layout.Labels().InstancesJson().string(), "",
-                       "expected boxes with keypoints for yolo-pose, got none (add keypoints in the "
-                       "studio, then run `scenelabel label`)");
+      throw InputError(
+          dataset.scenes->front().layout.Labels().InstancesJson().string(), "",
+          "expected boxes with keypoints for yolo-pose, got none (add keypoints in the "
+          "studio, then run `scenelabel label`)");
     }
   }
 
@@ -27,16 +28,16 @@ class YoloPoseExporter : public YoloExporterBase {
   std::string ObjectFields(const ExportScene& scene, const ExportObject& o) const override {
     const int w = scene.intrinsics.color.width, h = scene.intrinsics.color.height;
     std::string fields = YoloBox(o.box, w, h);
-    for (int k = 0; k < keypoints_; ++k) {
-      const bool have = 3 * k + 2 < static_cast<int>(o.keypoints.size()) && o.keypoints[3 * k + 2] > 0;
-      if (!have) {
+    for (size_t k = 0; k < static_cast<size_t>(keypoints_); ++k) {
+      const double* kp = 3 * k + 2 < o.keypoints.size() ? &o.keypoints[3 * k] : nullptr;
+      if (!kp || kp[2] <= 0) {
         fields += " 0 0 0";
         continue;
       }
-      const double x = std::clamp(o.keypoints[3 * k] / w, 0.0, 1.0);
-      const double y = std::clamp(o.keypoints[3 * k + 1] / h, 0.0, 1.0);
+      const double x = std::clamp(kp[0] / w, 0.0, 1.0);
+      const double y = std::clamp(kp[1] / h, 0.0, 1.0);
       fields += ' ' + FormatDouble(x) + ' ' + FormatDouble(y) + ' ' +
-                std::to_string(static_cast<int>(o.keypoints[3 * k + 2]));
+                std::to_string(static_cast<int>(kp[2]));
     }
     return fields;
   }

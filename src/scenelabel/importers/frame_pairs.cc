@@ -72,6 +72,7 @@ ImportResult WriteFramePairs(const FramePairImport& input, const fs::path& targe
   });
 
   std::vector<FrameRecord> records;
+  records.reserve(kept.size());
   for (const FramePair& pair : kept) records.push_back(pair.record);
   CaptureInfo info = input.info;
   info.has_color = has_color;

@@ -51,8 +51,7 @@ void SceneWriter::Finish(const std::vector<FrameRecord>& frames, const CameraInt
   }
 }
 
-void SceneWriter::CopyCaptureExtras(const fs::path& capture,
-                                    const std::vector<FrameRecord>& kept) {
+void SceneWriter::CopyCaptureExtras(const fs::path& capture, const std::vector<FrameRecord>& kept) {
   if (fs::exists(capture / "annotations.json")) {
     WriteAnnotations(layout_.Annotations(), ReadAnnotations(capture / "annotations.json"));
   }
@@ -60,7 +59,7 @@ void SceneWriter::CopyCaptureExtras(const fs::path& capture,
     ReadMetadata(capture / "metadata.json");  // validate before the scene is committed
     metadata_source_ = capture / "metadata.json";
   }
-  const fs::path truth = capture / "ground_truth";
+  const fs::path truth = CaptureGroundTruth(capture).root;
   if (!fs::is_directory(truth)) return;
   std::set<std::string> stems;
   for (const FrameRecord& f : kept) stems.insert(FrameStem(f.frame));

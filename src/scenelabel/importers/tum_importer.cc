@@ -65,6 +65,7 @@ std::vector<std::pair<Stamped, Stamped>> Associate(const std::vector<Stamped>& r
     chosen[c.a] = c.b;
   }
   std::vector<std::pair<Stamped, Stamped>> pairs;
+  pairs.reserve(chosen.size());
   for (const auto& [a, b] : chosen) pairs.emplace_back(rgb[a], depth[b]);
   return pairs;
 }

@@ -72,6 +72,13 @@ json OrientationJson(const Eigen::Quaterniond& q) {
   return json{{"w", q.w()}, {"x", q.x()}, {"y", q.y()}, {"z", q.z()}};
 }
 
+// The top level of annotations.json and metadata.json is an object (a fuzzer found a bare
+// number reaching the unknown-field copy, which erases keys).
+void RequireObject(const json& root, const fs::path& path) {
+  if (!root.is_object())
+    throw InputError(path.string(), "", "expected a JSON object, got " + DescribeJson(root));
+}
+
 const json& ListOrEmpty(const json& root, const char* key, const fs::path& path) {
   static const json kEmpty = json::array();
   if (!root.contains(key) || root[key].is_null()) return kEmpty;
@@ -85,9 +92,7 @@ const json& ListOrEmpty(const json& root, const char* key, const fs::path& path)
 }  // namespace
 
 Annotations ParseAnnotations(const json& root, const fs::path& path) {
-  if (!root.is_object()) {
-    throw InputError(path.string(), "", "expected a JSON object, got " + DescribeJson(root));
-  }
+  RequireObject(root, path);
   Annotations out;
   const json& boxes = ListOrEmpty(root, "bounding_boxes", path);
   for (size_t i = 0; i < boxes.size(); ++i) {
@@ -182,6 +187,7 @@ const ClassInfo* DatasetMetadata::Find(int class_id) const {
 }
 
 DatasetMetadata ParseMetadata(const json& root, const fs::path& path) {
+  RequireObject(root, path);
   DatasetMetadata out;
   const json& instances = ListOrEmpty(root, "instances", path);
   for (size_t i = 0; i < instances.size(); ++i) {

@@ -2,6 +2,7 @@
 
 #include <png.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -9,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "scenelabel/util/error.h"
+#include "scenelabel/util/fs.h"
 #include "scenelabel/util/text.h"
 
 namespace scenelabel {
@@ -75,14 +77,19 @@ cv::Mat ReadColorImage(const fs::path& path, int width, int height) {
 
 cv::Mat ReadColorImageReduced(const fs::path& path, int reduction, int width, int height) {
   int flags = cv::IMREAD_COLOR;
-  if (reduction == 2) flags = cv::IMREAD_REDUCED_COLOR_2;
-  else if (reduction == 4) flags = cv::IMREAD_REDUCED_COLOR_4;
-  else if (reduction == 8) flags = cv::IMREAD_REDUCED_COLOR_8;
-  else if (reduction != 1) throw InputError("reduction", "", "expected 1, 2, 4 or 8");
+  if (reduction == 2)
+    flags = cv::IMREAD_REDUCED_COLOR_2;
+  else if (reduction == 4)
+    flags = cv::IMREAD_REDUCED_COLOR_4;
+  else if (reduction == 8)
+    flags = cv::IMREAD_REDUCED_COLOR_8;
+  else if (reduction != 1)
+    throw InputError("reduction", "", "expected 1, 2, 4 or 8");
   cv::Mat image = Decode(path, flags, "a colour image");
   if (width > 0 && height > 0) {
     // OpenCV rounds reduced sizes up.
-    CheckSize(path, image, (width + reduction - 1) / reduction, (height + reduction - 1) / reduction);
+    CheckSize(path, image, (width + reduction - 1) / reduction,
+              (height + reduction - 1) / reduction);
   }
   return image;
 }
@@ -128,11 +135,7 @@ std::vector<unsigned char> EncodeJpeg(const cv::Mat& bgr, int quality) {
 }
 
 void WriteBytes(const fs::path& path, const std::vector<unsigned char>& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()),
-            static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) throw InputError(path.string(), "", "cannot be written");
+  WriteTextFile(path, std::string(bytes.begin(), bytes.end()));
 }
 
 void WritePng(const fs::path& path, const cv::Mat& image) {
@@ -150,19 +153,22 @@ void WriteLabelPng(const fs::path& path, const cv::Mat& image) {
   std::vector<png_bytep> rows(static_cast<size_t>(image.rows));
   for (int r = 0; r < image.rows; ++r) rows[r] = const_cast<png_bytep>(image.ptr<uint8_t>(r));
   FILE* file = std::fopen(path.c_str(), "wb");
-  if (!file) throw InputError(path.string(), "", "cannot be written");
+  if (!file)
+    throw InputError(path.string(), "", std::string("cannot be written: ") + std::strerror(errno));
+  errno = 0;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   if (!png || !info || setjmp(png_jmpbuf(png))) {
     png_destroy_write_struct(&png, &info);
+    const std::string why = errno != 0 ? std::strerror(errno) : "libpng error";
     std::fclose(file);
-    throw InputError(path.string(), "", "cannot be written as PNG");
+    throw InputError(path.string(), "", "cannot be written as PNG: " + why);
   }
   png_init_io(png, file);
   const int depth = image.type() == CV_16UC1 ? 16 : 8;
-  png_set_IHDR(png, info, static_cast<png_uint_32>(image.cols), static_cast<png_uint_32>(image.rows),
-               depth, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(image.cols),
+               static_cast<png_uint_32>(image.rows), depth, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
   png_set_compression_level(png, 1);
   png_set_compression_strategy(png, 3);  // Z_RLE
@@ -171,7 +177,8 @@ void WriteLabelPng(const fs::path& path, const cv::Mat& image) {
   png_write_image(png, rows.data());
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
-  if (std::fclose(file) != 0) throw InputError(path.string(), "", "cannot be written");
+  if (std::fclose(file) != 0)
+    throw InputError(path.string(), "", std::string("cannot be written: ") + std::strerror(errno));
 }
 
 void WriteJpeg(const fs::path& path, const cv::Mat& bgr, int quality) {
@@ -221,7 +228,10 @@ cv::Mat ReadNpyDepth(const fs::path& path) {
   for (const std::string& d : dims) {
     if (d.empty()) continue;
     const auto v = ParseInt(d);
-    if (!v || *v <= 0) throw InputError(p, "header", "bad shape '" + shape_text + "'");
+    // A depth map is at most 100000 pixels a side: larger shapes overflowed the size check
+    // below (found by fuzzing) and would have read past the data.
+    if (!v || *v <= 0 || *v > 100000)
+      throw InputError(p, "header", "bad shape '" + shape_text + "'");
     shape.push_back(*v);
   }
   if (shape.size() != 2) throw InputError(p, "header", "expected a 2D depth array");
@@ -236,9 +246,9 @@ cv::Mat ReadNpyDepth(const fs::path& path) {
     elem = 2;
   else
     throw InputError(p, "header", "expected dtype <f4, <f8 or <u2, got " + descr);
-  if (data_start + elem * rows * cols > bytes.size()) {
-    throw InputError(p, "",
-                     "expected " + std::to_string(rows * cols) + " values, file is truncated");
+  const size_t values = static_cast<size_t>(rows) * static_cast<size_t>(cols);
+  if (data_start + elem * values > bytes.size()) {
+    throw InputError(p, "", "expected " + std::to_string(values) + " values, file is truncated");
   }
   cv::Mat depth_mm(rows, cols, CV_16UC1);
   const unsigned char* data = bytes.data() + data_start;

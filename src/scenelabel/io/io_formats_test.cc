@@ -7,8 +7,8 @@
 #include "scenelabel/io/camera_intrinsics.h"
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/io/label_files.h"
-#include "scenelabel/io/reports.h"
 #include "scenelabel/io/poses.h"
+#include "scenelabel/io/reports.h"
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/io/stray_capture.h"
 #include "scenelabel/util/error.h"
@@ -324,14 +324,15 @@ TEST(LabelFiles, MalformedRowsNameFileAndLine) {
   const fs::path p = dir / "000001.csv";
   WriteText(p, Bbox3dHeader() + "\n0,1,nan,0,1,0,0,0,1,1,1,1" + std::string(16, ',') + "\n");
   ExpectInputError([&] { ReadBbox3dCsv(p); }, p, "line 2");
-  WriteText(p, Bbox3dHeader() + "\n99999999999,1,0,0,1,0,0,0,1,1,1,1" + std::string(16, ',') + "\n");
+  WriteText(p,
+            Bbox3dHeader() + "\n99999999999,1,0,0,1,0,0,0,1,1,1,1" + std::string(16, ',') + "\n");
   ExpectInputError([&] { ReadBbox3dCsv(p); }, p, "instance");
   WriteText(p, Bbox3dHeader() + "\n0,1,0,0,1,0,0,0,0,1,1,1" + std::string(16, ',') + "\n");
   ExpectInputError([&] { ReadBbox3dCsv(p); }, p, "quaternion");
   fs::create_directories(dir / "labels" / "instance");
   WriteText(dir / "labels" / "instance" / "frame.png", "");
-  ExpectInputError([&] { LabelledFrames(dir / "labels"); }, dir / "labels" / "instance" / "frame.png",
-                   "frame number");
+  ExpectInputError([&] { LabelledFrames(dir / "labels"); },
+                   dir / "labels" / "instance" / "frame.png", "frame number");
 }
 
 }  // namespace

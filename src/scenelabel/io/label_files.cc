@@ -21,14 +21,16 @@ std::string Bbox3dHeader() {
 
 std::vector<LabelledFrame> LabelledFrames(const fs::path& labels_dir) {
   const fs::path dir = labels_dir / "instance";
-  if (!fs::is_directory(dir)) throw InputError(dir.string(), "", "expected the labels of `scenelabel label`");
+  if (!fs::is_directory(dir))
+    throw InputError(dir.string(), "", "expected the labels of `scenelabel label`");
   std::vector<LabelledFrame> frames;
   for (const auto& e : fs::directory_iterator(dir)) {
     if (e.path().extension() != ".png") continue;
     const std::string stem = e.path().stem().string();
     const std::optional<long long> frame = ParseInt(stem);
     if (!frame || *frame < 0 || *frame > 999999999) {
-      throw InputError(e.path().string(), "", "expected a frame number as the file name (000042.png)");
+      throw InputError(e.path().string(), "",
+                       "expected a frame number as the file name (000042.png)");
     }
     frames.push_back({stem, static_cast<int>(*frame)});
   }
@@ -65,9 +67,9 @@ std::vector<Bbox2dRow> ReadBbox2dCsv(const fs::path& path) {
     const std::string where = "line " + std::to_string(i + 1);
     const std::vector<std::string> f = SplitFields(line, ',');
     if (f.size() != header.size()) {
-      throw InputError(path.string(), where,
-                       "expected " + std::to_string(header.size()) + " fields, got " +
-                           std::to_string(f.size()));
+      throw InputError(
+          path.string(), where,
+          "expected " + std::to_string(header.size()) + " fields, got " + std::to_string(f.size()));
     }
     auto integer = [&](size_t k) { return CsvInt(f[k], header[k], path, where); };
     Bbox2dRow r;
@@ -79,7 +81,8 @@ std::vector<Bbox2dRow> ReadBbox2dCsv(const fs::path& path) {
       r.visible_pixels = integer(10);
       const std::optional<double> fraction = ParseDouble(f[11]);
       if (!fraction || !(*fraction >= 0 && *fraction <= 1))
-        throw InputError(path.string(), where, "expected a visible_fraction in 0..1, got '" + f[11] + "'");
+        throw InputError(path.string(), where,
+                         "expected a visible_fraction in 0..1, got '" + f[11] + "'");
       r.visible_fraction = *fraction;
       r.truncated = integer(12) != 0;
     }
@@ -106,14 +109,16 @@ std::vector<std::vector<double>> ReadNumericCsv(const fs::path& path, const std:
     const std::string where = "line " + std::to_string(i + 1);
     const std::vector<std::string> f = SplitFields(line, ',');
     if (f.size() != names.size()) {
-      throw InputError(path.string(), where,
-                       "expected " + std::to_string(names.size()) + " fields, got " + std::to_string(f.size()));
+      throw InputError(
+          path.string(), where,
+          "expected " + std::to_string(names.size()) + " fields, got " + std::to_string(f.size()));
     }
     std::vector<double> row;
     for (size_t k = 0; k < f.size(); ++k) {
       if (k < 2) {
         const int v = CsvInt(f[k], names[k], path, where);
-        if (v < 0) throw InputError(path.string(), where, "expected " + names[k] + " >= 0, got " + f[k]);
+        if (v < 0)
+          throw InputError(path.string(), where, "expected " + names[k] + " >= 0, got " + f[k]);
         row.push_back(v);
         continue;
       }
@@ -123,7 +128,8 @@ std::vector<std::vector<double>> ReadNumericCsv(const fs::path& path, const std:
       }
       const std::optional<double> v = ParseDouble(f[k]);
       if (!v || !std::isfinite(*v))
-        throw InputError(path.string(), where, "expected a finite number " + names[k] + ", got '" + f[k] + "'");
+        throw InputError(path.string(), where,
+                         "expected a finite number " + names[k] + ", got '" + f[k] + "'");
       row.push_back(*v);
     }
     rows.push_back(std::move(row));
@@ -141,7 +147,8 @@ std::vector<Bbox3dRow> ReadBbox3dCsv(const fs::path& path) {
     r.class_id = static_cast<int>(f[1]);
     r.camera_from_box.translation = {f[2], f[3], f[4]};
     const Eigen::Quaterniond q(f[8], f[5], f[6], f[7]);
-    if (!(q.norm() > 1e-6)) throw InputError(path.string(), "", "expected a unit quaternion qx,qy,qz,qw, got zero");
+    if (!(q.norm() > 1e-6))
+      throw InputError(path.string(), "", "expected a unit quaternion qx,qy,qz,qw, got zero");
     r.camera_from_box.rotation = q.normalized();
     r.dimensions = {f[9], f[10], f[11]};
     for (int c = 0; c < 8; ++c) r.corners[c] = {f[12 + 2 * c], f[13 + 2 * c]};
@@ -169,7 +176,9 @@ std::vector<LabelInstance> ReadInstancesJson(const fs::path& path) {
     throw InputError(path.string(), "", "expected the labels of `scenelabel label`; run it first");
   const nlohmann::json j = ReadJsonFile(path);
   const nlohmann::json& items = RequireField(j, "instances", path);
-  if (!items.is_array()) throw InputError(path.string(), "field 'instances'", "expected an array, got " + DescribeJson(items));
+  if (!items.is_array())
+    throw InputError(path.string(), "field 'instances'",
+                     "expected an array, got " + DescribeJson(items));
   std::vector<LabelInstance> out;
   for (size_t i = 0; i < items.size(); ++i) {
     const nlohmann::json& item = items[i];
@@ -178,16 +187,20 @@ std::vector<LabelInstance> ReadInstancesJson(const fs::path& path) {
     inst.value = RequireInt(RequireField(item, "value", path), at + "value", path);
     inst.class_id = RequireInt(RequireField(item, "class_id", path), at + "class_id", path);
     if (inst.value < 1 || inst.value > 65535 || inst.class_id < 0)
-      throw InputError(path.string(), "field '" + at + "value'", "expected a value in 1..65535 and a class_id >= 0");
+      throw InputError(path.string(), "field '" + at + "value'",
+                       "expected a value in 1..65535 and a class_id >= 0");
     const auto name = item.find("class_name");
     if (name != item.end() && name->is_string()) inst.class_name = name->get<std::string>();
     inst.annotation_index = inst.value - 1;
     const auto index = item.find("annotation_index");
-    if (index != item.end()) inst.annotation_index = RequireInt(*index, at + "annotation_index", path);
+    if (index != item.end())
+      inst.annotation_index = RequireInt(*index, at + "annotation_index", path);
     const auto keypoints = item.find("keypoints");
     if (keypoints != item.end()) {
-      if (!keypoints->is_array()) throw InputError(path.string(), "field '" + at + "keypoints'", "expected an array");
-      for (const nlohmann::json& k : *keypoints) inst.keypoints.push_back(RequireInt(k, at + "keypoints", path));
+      if (!keypoints->is_array())
+        throw InputError(path.string(), "field '" + at + "keypoints'", "expected an array");
+      for (const nlohmann::json& k : *keypoints)
+        inst.keypoints.push_back(RequireInt(k, at + "keypoints", path));
     }
     out.push_back(std::move(inst));
   }

@@ -1,6 +1,7 @@
 // Readers of the label files that `scenelabel label` writes (FORMATS.md §4): the per-frame CSVs,
-// the list of labelled frames, and labels/instances.json (the reports are read in io/reports.h). Export, eval,
-// preview and the tests read labels only through these. The writers are in labels/label_files.h.
+// the list of labelled frames, and labels/instances.json (the reports are read in io/reports.h).
+// Export, eval, preview and the tests read labels only through these. The writers are in
+// labels/label_files.h.
 #pragma once
 
 #include <Eigen/Core>
@@ -65,10 +66,10 @@ std::vector<KeypointRow> ReadKeypointsCsv(const std::filesystem::path& path);
 
 // One entry of labels/instances.json.
 struct LabelInstance {
-  int value = 0;             // its pixel value in instance/*.png (box index + 1)
+  int value = 0;  // its pixel value in instance/*.png (box index + 1)
   int class_id = 0;
-  std::string class_name;    // empty when metadata.json has no name for it
-  int annotation_index = 0;  // index in annotations.json's bounding_boxes
+  std::string class_name;      // empty when metadata.json has no name for it
+  int annotation_index = 0;    // index in annotations.json's bounding_boxes
   std::vector<int> keypoints;  // annotation keypoint indices that belong to this box, in order
 };
 // Throws InputError naming the file and field; "expected the labels of `scenelabel label`"

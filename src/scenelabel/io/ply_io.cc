@@ -1,11 +1,17 @@
 #include "scenelabel/io/ply_io.h"
 
+#include <fcntl.h>
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/geometry/TriangleMesh.h>
 #include <open3d/io/PointCloudIO.h>
 #include <open3d/io/TriangleMeshIO.h>
 #include <open3d/utility/Logging.h>
 #include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
 
 #include "scenelabel/util/error.h"
 
@@ -29,16 +35,100 @@ void RenameIntoPlace(const fs::path& temp, const fs::path& path) {
   }
 }
 
+// Binary PLY in the layout Open3D writes (double positions and normals, uchar colours, faces as
+// "list uchar uint"), written here rather than by Open3D: its writer (RPly) reports a failed
+// fwrite only on stderr, once per value, and still returns true, so a full disk left a torn
+// file. Ours fails with one error naming the file.
+class PlyWriter {
+ public:
+  explicit PlyWriter(const fs::path& path) : path_(path) {
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd_ < 0) Fail();
+  }
+  ~PlyWriter() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  void Text(const std::string& text) { buffer_ += text; }
+  template <typename T>
+  void Value(T v) {
+    const size_t at = buffer_.size();
+    buffer_.resize(at + sizeof(T));
+    std::memcpy(&buffer_[at], &v, sizeof(T));
+    if (buffer_.size() >= (1u << 20)) Flush();
+  }
+  void Close() {
+    Flush();
+    const int fd = fd_;
+    fd_ = -1;
+    if (::close(fd) != 0) Fail();
+  }
+
+ private:
+  void Flush() {
+    size_t done = 0;
+    while (done < buffer_.size()) {
+      const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) Fail();
+      done += static_cast<size_t>(n);
+    }
+    buffer_.clear();
+  }
+  [[noreturn]] void Fail() {
+    const std::string why = std::strerror(errno);
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+    std::error_code ec;
+    fs::remove(path_, ec);
+    throw InputError(path_.string(), "", "cannot be written: " + why);
+  }
+
+  fs::path path_;
+  int fd_ = -1;
+  std::string buffer_;
+};
+
+void WritePly(const fs::path& path, const std::vector<Eigen::Vector3f>& points,
+              const std::vector<Eigen::Vector3f>& normals,
+              const std::vector<Eigen::Vector3f>& colors,
+              const std::vector<Eigen::Vector3i>* triangles) {
+  const bool has_normals = !normals.empty() && normals.size() == points.size();
+  const bool has_colors = !colors.empty() && colors.size() == points.size();
+  PlyWriter out(path);
+  std::string header = "ply\nformat binary_little_endian 1.0\ncomment Created by scenelabel\n";
+  header += "element vertex " + std::to_string(points.size()) + "\n";
+  header += "property double x\nproperty double y\nproperty double z\n";
+  if (has_normals) header += "property double nx\nproperty double ny\nproperty double nz\n";
+  if (has_colors) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (triangles) {
+    header += "element face " + std::to_string(triangles->size()) + "\n";
+    header += "property list uchar uint vertex_indices\n";
+  }
+  out.Text(header + "end_header\n");
+  for (size_t i = 0; i < points.size(); ++i) {
+    for (int k = 0; k < 3; ++k) out.Value<double>(points[i][k]);
+    if (has_normals)
+      for (int k = 0; k < 3; ++k) out.Value<double>(normals[i][k]);
+    if (has_colors) {
+      for (int k = 0; k < 3; ++k) {
+        const float c = std::clamp(colors[i][k], 0.0f, 1.0f);
+        out.Value<uint8_t>(static_cast<uint8_t>(std::lround(255.0f * c)));
+      }
+    }
+  }
+  if (triangles) {
+    for (const Eigen::Vector3i& t : *triangles) {
+      out.Value<uint8_t>(3);
+      for (int k = 0; k < 3; ++k) out.Value<uint32_t>(static_cast<uint32_t>(t[k]));
+    }
+  }
+  out.Close();
+}
+
 template <typename T>
 std::vector<Eigen::Vector3f> ToFloat(const std::vector<T>& in) {
   std::vector<Eigen::Vector3f> out(in.size());
   for (size_t i = 0; i < in.size(); ++i) out[i] = in[i].template cast<float>();
-  return out;
-}
-
-std::vector<Eigen::Vector3d> ToDouble(const std::vector<Eigen::Vector3f>& in) {
-  std::vector<Eigen::Vector3d> out(in.size());
-  for (size_t i = 0; i < in.size(); ++i) out[i] = in[i].cast<double>();
   return out;
 }
 
@@ -84,35 +174,14 @@ PointCloud ReadPointCloud(const fs::path& path) {
 }
 
 void WriteMesh(const fs::path& path, const Mesh& mesh) {
-  QuietOpen3D();
-  open3d::geometry::TriangleMesh o3d;
-  o3d.vertices_ = ToDouble(mesh.vertices);
-  if (mesh.HasNormals()) o3d.vertex_normals_ = ToDouble(mesh.normals);
-  if (mesh.HasColors()) o3d.vertex_colors_ = ToDouble(mesh.colors);
-  o3d.triangles_.assign(mesh.triangles.begin(), mesh.triangles.end());
   const fs::path temp = TempPathFor(path);
-  if (!open3d::io::WriteTriangleMesh(temp.string(), o3d, /*write_ascii=*/false,
-                                     /*compressed=*/false, mesh.HasNormals(), mesh.HasColors(),
-                                     /*write_triangle_uvs=*/false)) {
-    std::error_code ec;
-    fs::remove(temp, ec);
-    throw InputError(path.string(), "", "cannot be written");
-  }
+  WritePly(temp, mesh.vertices, mesh.normals, mesh.colors, &mesh.triangles);
   RenameIntoPlace(temp, path);
 }
 
 void WritePointCloud(const fs::path& path, const PointCloud& cloud) {
-  QuietOpen3D();
-  open3d::geometry::PointCloud o3d;
-  o3d.points_ = ToDouble(cloud.points);
-  if (cloud.normals.size() == cloud.points.size()) o3d.normals_ = ToDouble(cloud.normals);
-  if (cloud.colors.size() == cloud.points.size()) o3d.colors_ = ToDouble(cloud.colors);
   const fs::path temp = TempPathFor(path);
-  if (!open3d::io::WritePointCloud(temp.string(), o3d)) {
-    std::error_code ec;
-    fs::remove(temp, ec);
-    throw InputError(path.string(), "", "cannot be written");
-  }
+  WritePly(temp, cloud.points, cloud.normals, cloud.colors, nullptr);
   RenameIntoPlace(temp, path);
 }
 

@@ -22,7 +22,8 @@ std::vector<double> ReadFrameFitness(const fs::path& report, int num_frames) {
   for (size_t i = 0; i < per_frame.size(); ++i) {
     const std::string field = "per_frame[" + std::to_string(i) + "]";
     const nlohmann::json& f = per_frame[i];
-    if (!f.is_object()) throw InputError(report.string(), "field '" + field + "'", "expected an object");
+    if (!f.is_object())
+      throw InputError(report.string(), "field '" + field + "'", "expected an object");
     const auto used = f.find("used");
     if (used != f.end() && !used->is_boolean())
       throw InputError(report.string(), "field '" + field + ".used'", "expected true or false");
@@ -42,13 +43,15 @@ std::vector<DroppedFrame> ReadDroppedFrames(const fs::path& report) {
   const nlohmann::json& frames = RequireField(j, "frames", report);
   const nlohmann::json& dropped = RequireField(frames, "dropped_frames", report);
   if (!dropped.is_array())
-    throw InputError(report.string(), "field 'dropped_frames'", "expected an array, got " + DescribeJson(dropped));
+    throw InputError(report.string(), "field 'dropped_frames'",
+                     "expected an array, got " + DescribeJson(dropped));
   std::vector<DroppedFrame> out;
   for (const nlohmann::json& d : dropped) {
     DroppedFrame f;
     f.frame = RequireInt(RequireField(d, "frame", report), "frame", report);
     const nlohmann::json& reason = RequireField(d, "reason", report);
-    if (!reason.is_string()) throw InputError(report.string(), "field 'reason'", "expected a string");
+    if (!reason.is_string())
+      throw InputError(report.string(), "field 'reason'", "expected a string");
     f.reason = reason.get<std::string>();
     out.push_back(f);
   }

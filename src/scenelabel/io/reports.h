@@ -12,8 +12,7 @@ namespace scenelabel {
 // integrate did not fuse, 1 for a fused frame it did not score. Empty when there is no report.
 // Throws InputError naming the file when the report is malformed or has another frame count
 // (a malformed report must not silently switch the fitness filter off).
-std::vector<double> ReadFrameFitness(const std::filesystem::path& integrate_report,
-                                     int num_frames);
+std::vector<double> ReadFrameFitness(const std::filesystem::path& integrate_report, int num_frames);
 
 // A frame `label` left out, and why.
 struct DroppedFrame {

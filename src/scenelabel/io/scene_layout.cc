@@ -70,10 +70,14 @@ std::filesystem::path LabelsLayout::ObjectMesh(int instance) const {
 }
 
 std::vector<std::filesystem::path> LabelsLayout::FrameDirs(bool with_rectangles) const {
-  std::vector<std::filesystem::path> dirs = {InstanceDir(), SemanticDir(), Bbox2dDir(),
-                                             Bbox3dDir(), KeypointsDir()};
+  std::vector<std::filesystem::path> dirs = {InstanceDir(), SemanticDir(), Bbox2dDir(), Bbox3dDir(),
+                                             KeypointsDir()};
   if (with_rectangles) dirs.push_back(RectanglesDir());
   return dirs;
+}
+
+GroundTruthLayout CaptureGroundTruth(const std::filesystem::path& capture) {
+  return GroundTruthLayout(capture / "ground_truth");
 }
 
 std::filesystem::path DatasetMetadataPath(const std::filesystem::path& dataset) {
@@ -96,17 +100,20 @@ std::string SceneLayout::Name() const {
 }
 
 std::vector<std::filesystem::path> ScenesIn(const std::filesystem::path& path) {
-  if (!std::filesystem::is_directory(path)) throw InputError(path.string(), "", "expected a scene or dataset folder");
+  if (!std::filesystem::is_directory(path))
+    throw InputError(path.string(), "", "expected a scene or dataset folder");
   if (std::filesystem::exists(SceneLayout(path).FramesCsv())) return {path};
   std::vector<std::filesystem::path> scenes;
   for (const auto& entry : std::filesystem::directory_iterator(path)) {
     const bool hidden = entry.path().filename().string().rfind('.', 0) == 0;
-    if (!hidden && entry.is_directory() && std::filesystem::exists(SceneLayout(entry.path()).FramesCsv()))
+    if (!hidden && entry.is_directory() &&
+        std::filesystem::exists(SceneLayout(entry.path()).FramesCsv()))
       scenes.push_back(entry.path());
   }
   std::sort(scenes.begin(), scenes.end());
   if (scenes.empty())
-    throw InputError(path.string(), "", "expected a scene folder (with frames.csv) or a dataset of them");
+    throw InputError(path.string(), "",
+                     "expected a scene folder (with frames.csv) or a dataset of them");
   return scenes;
 }
 

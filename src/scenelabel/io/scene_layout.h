@@ -76,6 +76,10 @@ struct GroundTruthLayout {
   }
 };
 
+// The ground truth a raw capture brings (synth's captures; import copies it into the scene as
+// the scene's own ground_truth/).
+GroundTruthLayout CaptureGroundTruth(const std::filesystem::path& capture);
+
 struct SceneLayout {
   std::filesystem::path root;
 
@@ -105,7 +109,7 @@ struct SceneLayout {
   std::filesystem::path Annotations() const { return root / "annotations.json"; }
   std::filesystem::path LabelsDir() const { return root / "labels"; }
   LabelsLayout Labels() const { return LabelsLayout(LabelsDir()); }
-  std::filesystem::path GroundTruthDir() const { return root / "ground_truth"; }
+  std::filesystem::path GroundTruthDir() const { return CaptureGroundTruth(root).root; }
   GroundTruthLayout GroundTruth() const { return GroundTruthLayout(GroundTruthDir()); }
   std::filesystem::path GroundTruthFrames() const { return GroundTruth().Frames(); }
   // The metadata.json that belongs to the scene: <scene>/metadata.json, else the dataset's

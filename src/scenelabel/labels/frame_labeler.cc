@@ -41,7 +41,8 @@ struct BoxTest {
         half(b.dimensions / 2) {}
   bool Contains(const Eigen::Vector3d& p) const {
     const Eigen::Vector3d q = box_from_world * (p - center);
-    return std::abs(q.x()) <= half.x() && std::abs(q.y()) <= half.y() && std::abs(q.z()) <= half.z();
+    return std::abs(q.x()) <= half.x() && std::abs(q.y()) <= half.y() &&
+           std::abs(q.z()) <= half.z();
   }
 };
 
@@ -127,7 +128,7 @@ struct FrameLabeler::Impl {
   std::unique_ptr<Rasterizer> scene;
   std::vector<BoxAnnotation> boxes;
   std::vector<BoxTest> tests;
-  std::vector<std::unique_ptr<Rasterizer>> parts;        // the triangles each box owns
+  std::vector<std::unique_ptr<Rasterizer>> parts;             // the triangles each box owns
   std::vector<std::vector<Eigen::Vector3d>> in_box_vertices;  // their vertices inside the box
   std::vector<KeypointAnnotation> keypoints;
   std::vector<RectangleAnnotation> rectangles;
@@ -205,7 +206,8 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
     keypoint_camera[i] = q;
     if (q.z() <= 1e-6) continue;
     const Eigen::Vector2d uv = camera.Project(q);
-    const int col = static_cast<int>(std::lround(uv.x())), row = static_cast<int>(std::lround(uv.y()));
+    const int col = static_cast<int>(std::lround(uv.x())),
+              row = static_cast<int>(std::lround(uv.y()));
     if (col >= 0 && row >= 0 && col < w && row < h) windows.push_back({col, row, col + 1, row + 1});
   }
   if (output_depth) windows = {PixelWindow{0, 0, w, h}};
@@ -221,9 +223,11 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
     SL_CHECK(depth_check->depth_m.type() == CV_32FC1 && depth_check->depth_m.cols == d.width &&
              depth_check->depth_m.rows == d.height);
     for (int col = 0; col < w; ++col)
-      depth_col.push_back(static_cast<int>(std::lround((col - camera.cx) / camera.fx * d.fx + d.cx)));
+      depth_col.push_back(
+          static_cast<int>(std::lround((col - camera.cx) / camera.fx * d.fx + d.cx)));
     for (int row = 0; row < h; ++row)
-      depth_row.push_back(static_cast<int>(std::lround((row - camera.cy) / camera.fy * d.fy + d.cy)));
+      depth_row.push_back(
+          static_cast<int>(std::lround((row - camera.cy) / camera.fy * d.fy + d.cy)));
   }
   auto measured_in_front = [&](int col, int row, float z) {
     const int dc = depth_col[col], dr = depth_row[row];
@@ -240,7 +244,8 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
       float* depth = output_depth ? out.depth.ptr<float>(row) : nullptr;
       const size_t base = image.Index(row, 0);
       for (int col = win.col0; col < win.col1; ++col) {
-        if (depth && image.inv_depth[base + col] > 0) depth[col] = 1.0f / image.inv_depth[base + col];
+        if (depth && image.inv_depth[base + col] > 0)
+          depth[col] = 1.0f / image.inv_depth[base + col];
         const int k = image.triangle[base + col];  // the owner (SetTriangleValues)
         if (k < 0) continue;
         const float z = 1.0f / image.inv_depth[base + col];
@@ -267,7 +272,8 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3d q = camera_from_world * corners[c];
       label.corner_depths[c] = q.z();
-      label.corners[c] = q.z() > 1e-6 ? camera.Project(q) : Eigen::Vector2d(std::nan(""), std::nan(""));
+      label.corners[c] =
+          q.z() > 1e-6 ? camera.Project(q) : Eigen::Vector2d(std::nan(""), std::nan(""));
     }
     const PixelWindow& window = box_window[k];
     for (const Eigen::Vector3d& v : m.in_box_vertices[k]) {
@@ -340,7 +346,8 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
     const double sx[4] = {-1, 1, 1, -1}, sy[4] = {-1, -1, 1, 1};
     for (int c = 0; c < 4; ++c) {
       const Eigen::Vector3d world =
-          r.center + r.rotation * Eigen::Vector3d(sx[c] * r.size.x() / 2, sy[c] * r.size.y() / 2, 0);
+          r.center +
+          r.rotation * Eigen::Vector3d(sx[c] * r.size.x() / 2, sy[c] * r.size.y() / 2, 0);
       const Eigen::Vector3d q = camera_from_world * world;
       if (q.z() <= 1e-6) {
         label.in_front = false;

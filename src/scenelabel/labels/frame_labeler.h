@@ -33,7 +33,7 @@ struct BoxLabel {
   PixelBox visible_box;         // bounds of the visible mask
   PixelBox amodal_box;          // bounds of the in-box geometry's own mask (inside the image)
   double visible_fraction = 0.0;
-  bool truncated = false;       // the in-box geometry reaches beyond the image
+  bool truncated = false;  // the in-box geometry reaches beyond the image
   Rigid3d camera_from_box;
   Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();
   std::array<Eigen::Vector2d, 8> corners;  // projected OrientedBox::Corners() order
@@ -44,7 +44,7 @@ struct KeypointLabel {
   int index = 0;
   int class_id = 0;
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
-  double depth = 0.0;    // z in the camera, metres
+  double depth = 0.0;  // z in the camera, metres
   bool in_image = false;
   bool visible = false;  // in the image, in front of the camera and not hidden by the scene
 };
@@ -57,9 +57,9 @@ struct RectangleLabel {
 };
 
 struct FrameLabels {
-  cv::Mat instance;              // CV_16UC1: k + 1 for box k, 0 = none
-  cv::Mat depth;                 // CV_32FC1 z of the rendered surface (0 = none), if asked for
-  std::vector<BoxLabel> boxes;   // boxes with at least one visible pixel, by instance
+  cv::Mat instance;             // CV_16UC1: k + 1 for box k, 0 = none
+  cv::Mat depth;                // CV_32FC1 z of the rendered surface (0 = none), if asked for
+  std::vector<BoxLabel> boxes;  // boxes with at least one visible pixel, by instance
   std::vector<KeypointLabel> keypoints;
   std::vector<RectangleLabel> rectangles;  // those with all corners in front of the camera
 };

@@ -12,9 +12,9 @@
 
 #include "scenelabel/io/image_io.h"
 #include "scenelabel/io/json_util.h"
-#include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/io/label_files.h"
 #include "scenelabel/io/scene_layout.h"
+#include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/text.h"
 
@@ -37,8 +37,8 @@ struct Region {
 
 double BoxIou(const PixelBox& a, const PixelBox& b) {
   if (a.Empty() || b.Empty()) return 0.0;
-  const PixelBox i{std::max(a.x_min, b.x_min), std::max(a.y_min, b.y_min), std::min(a.x_max, b.x_max),
-                   std::min(a.y_max, b.y_max)};
+  const PixelBox i{std::max(a.x_min, b.x_min), std::max(a.y_min, b.y_min),
+                   std::min(a.x_max, b.x_max), std::min(a.y_max, b.y_max)};
   const double inter = static_cast<double>(i.Area());
   return inter / static_cast<double>(a.Area() + b.Area() - i.Area());
 }
@@ -56,7 +56,8 @@ struct Instance {
 };
 
 cv::Mat ReadInstancePng(const fs::path& path, int width, int height) {
-  if (!fs::exists(path)) throw InputError(path.string(), "", "expected an instance PNG for this frame");
+  if (!fs::exists(path))
+    throw InputError(path.string(), "", "expected an instance PNG for this frame");
   const cv::Mat m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
   if (m.empty()) throw InputError(path.string(), "", "expected a PNG that decodes");
   if (m.type() != CV_16UC1 && m.type() != CV_8UC1)
@@ -110,136 +111,142 @@ void MeanStd(const std::vector<double>& v, double* mean, double* std_dev) {
   *std_dev = std::sqrt(*std_dev / static_cast<double>(v.size()));
 }
 
-}  // namespace
-
-LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& options) {
-  if (options.gt_instances.empty() == options.labelme.empty())
-    throw InputError("--gt/--labelme", "", "expected exactly one ground truth");
-  const LabelsLayout labels = SceneLayout(scene).Labels();
-  std::map<int, Instance> instances;
-  for (const LabelInstance& item : ReadInstancesJson(labels.InstancesJson())) {
-    Instance inst;
-    inst.class_id = item.class_id;
-    inst.name = item.class_name;
-    instances[item.value] = inst;
+// A LabelMe file as an instance mask (value k + 1 = its k-th polygon or rectangle); the class of
+// each object, by its label's class name, goes into *gt_class (-1 unknown).
+cv::Mat ReadLabelMeMask(const fs::path& path, cv::Size size,
+                        const std::map<std::string, int>& class_by_name,
+                        std::map<int, int>* gt_class) {
+  const nlohmann::json j = ReadJsonFile(path);
+  if (!j.is_object() || !j.contains("shapes") || !j["shapes"].is_array())
+    throw InputError(path.string(), "shapes", "expected a LabelMe file with a shapes array");
+  cv::Mat gt = cv::Mat::zeros(size, CV_16UC1);
+  int next = 1;
+  for (size_t s = 0; s < j["shapes"].size(); ++s) {
+    const auto& shape = j["shapes"][s];
+    const std::string where = "shapes[" + std::to_string(s) + "]";
+    if (!shape.is_object() || !shape.contains("points") || !shape["points"].is_array())
+      throw InputError(path.string(), where, "expected points");
+    const std::string label = shape.value("label", "");
+    const std::string type = shape.value("shape_type", "polygon");
+    std::vector<cv::Point> points;
+    for (const auto& p : shape["points"]) {
+      if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number() ||
+          !(std::abs(p[0].get<double>()) < 1e6 && std::abs(p[1].get<double>()) < 1e6))
+        throw InputError(path.string(), where, "expected points as [x, y] pairs of pixels");
+      points.emplace_back(static_cast<int>(std::lround(p[0].get<double>())),
+                          static_cast<int>(std::lround(p[1].get<double>())));
+    }
+    if (type == "rectangle" && points.size() == 2) {
+      points = {points[0], {points[1].x, points[0].y}, points[1], {points[0].x, points[1].y}};
+    } else if (type != "polygon" || points.size() < 3) {
+      continue;  // points, lines and circles carry no mask
+    }
+    const auto it = class_by_name.find(label);
+    (*gt_class)[next] = it == class_by_name.end() ? -1 : it->second;
+    cv::fillPoly(gt, std::vector<std::vector<cv::Point>>{points}, cv::Scalar(next));
+    ++next;
   }
-  std::vector<std::string> stems;
-  for (const LabelledFrame& f : LabelledFrames(labels.root)) stems.push_back(f.stem);
-  if (stems.empty()) throw InputError(labels.InstanceDir().string(), "", "expected instance PNGs");
-  const fs::path gt_dir = options.gt_instances.empty() ? options.labelme : options.gt_instances;
-  if (!fs::is_directory(gt_dir)) throw InputError(gt_dir.string(), "", "expected a folder of ground truth");
-  const bool labelme = !options.labelme.empty();
-  std::map<std::string, int> class_by_name;
-  for (const auto& [value, inst] : instances)
-    if (!inst.name.empty()) class_by_name[inst.name] = inst.class_id;
+  return gt;
+}
 
-  // 1. Per-frame overlaps, in parallel.
+// Per-frame overlaps of ground truth and labels, in parallel. A LabelMe frame without a file is
+// not scored (its stats stay empty).
+std::vector<FrameStats> FrameOverlaps(const LabelsLayout& labels,
+                                      const std::vector<std::string>& stems,
+                                      const LabelEvalOptions& options,
+                                      const std::map<std::string, int>& class_by_name) {
+  const bool labelme = !options.labelme.empty();
   std::vector<FrameStats> stats(stems.size());
   tbb::parallel_for(size_t{0}, stems.size(), [&](size_t f) {
     const cv::Mat pred = ReadInstancePng(labels.InstancePng(stems[f]), 0, 0);
     cv::Mat gt;
     if (!labelme) {
-      gt = ReadInstancePng(gt_dir / (stems[f] + ".png"), pred.cols, pred.rows);
+      gt = ReadInstancePng(options.gt_instances / (stems[f] + ".png"), pred.cols, pred.rows);
     } else {
-      const fs::path path = gt_dir / (stems[f] + ".json");
-      if (!fs::exists(path)) return;  // frames without a hand label are not scored
-      const nlohmann::json j = ReadJsonFile(path);
-      if (!j.contains("shapes") || !j["shapes"].is_array())
-        throw InputError(path.string(), "shapes", "expected a LabelMe file with a shapes array");
-      gt = cv::Mat::zeros(pred.size(), CV_16UC1);
-      int next = 1;
-      for (size_t s = 0; s < j["shapes"].size(); ++s) {
-        const auto& shape = j["shapes"][s];
-        const std::string where = "shapes[" + std::to_string(s) + "]";
-        const std::string label = shape.value("label", "");
-        const std::string type = shape.value("shape_type", "polygon");
-        if (!shape.contains("points") || !shape["points"].is_array())
-          throw InputError(path.string(), where, "expected points");
-        std::vector<cv::Point> points;
-        for (const auto& p : shape["points"]) {
-          if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
-            throw InputError(path.string(), where, "expected points as [x, y] pairs");
-          points.emplace_back(static_cast<int>(std::lround(p[0].get<double>())),
-                              static_cast<int>(std::lround(p[1].get<double>())));
-        }
-        if (type == "rectangle" && points.size() == 2) {
-          points = {points[0], {points[1].x, points[0].y}, points[1], {points[0].x, points[1].y}};
-        } else if (type != "polygon" || points.size() < 3) {
-          continue;  // points, lines and circles carry no mask
-        }
-        const auto it = class_by_name.find(label);
-        stats[f].gt_class[next] = it == class_by_name.end() ? -1 : it->second;
-        cv::fillPoly(gt, std::vector<std::vector<cv::Point>>{points}, cv::Scalar(next));
-        ++next;
-      }
+      const fs::path path = options.labelme / (stems[f] + ".json");
+      if (!fs::exists(path)) return;
+      gt = ReadLabelMeMask(path, pred.size(), class_by_name, &stats[f].gt_class);
     }
     Accumulate(gt, pred, &stats[f]);
   });
+  return stats;
+}
 
-  // 2. Matching of ground-truth objects to label instances.
-  // Instance PNGs: once for the whole sequence, greedy on total IoU.
-  std::map<int, int> global_match;  // gt value -> label value
-  if (!labelme) {
-    std::map<int, long long> gt_area, pred_area;
-    std::map<std::pair<int, int>, long long> overlap;
-    for (const FrameStats& s : stats) {
-      for (const auto& [g, r] : s.gt) gt_area[g] += r.area;
-      for (const auto& [p, r] : s.pred) pred_area[p] += r.area;
-      for (const auto& [k, v] : s.overlap) overlap[k] += v;
-    }
-    std::vector<std::tuple<double, int, int>> pairs;
-    for (const auto& [k, v] : overlap)
-      pairs.emplace_back(double(v) / double(gt_area[k.first] + pred_area[k.second] - v), k.first, k.second);
-    std::sort(pairs.rbegin(), pairs.rend());
-    std::set<int> used;
-    for (const auto& [iou, g, p] : pairs) {
-      if (global_match.count(g) || used.count(p)) continue;
-      global_match[g] = p;
-      used.insert(p);
-    }
-  }
-
-  // 3. Scores.
-  std::map<int, Accumulator> by_class;
-  Accumulator all;
-  LabelEvalResult result;
+// Instance PNGs: ground-truth objects are matched to label instances once for the whole sequence,
+// greedily on total IoU. Returns gt value -> label value.
+std::map<int, int> MatchOverSequence(const std::vector<FrameStats>& stats) {
+  std::map<int, long long> gt_area, pred_area;
+  std::map<std::pair<int, int>, long long> overlap;
   for (const FrameStats& s : stats) {
-    if (labelme && s.gt.empty() && s.gt_class.empty()) continue;
-    ++result.frames;
-    std::set<int> used;
-    for (const auto& [g, region] : s.gt) {
-      if (region.area < options.min_pixels) continue;
-      int p = -1, class_id = -1;
-      if (!labelme) {
-        const auto it = global_match.find(g);
-        if (it != global_match.end()) p = it->second;
-        if (p >= 0 && instances.count(p)) class_id = instances[p].class_id;
-      } else {
-        class_id = s.gt_class.at(g);
-        long long best = 0;
-        for (const auto& [k, v] : s.overlap) {
-          if (k.first != g || used.count(k.second) || v <= best) continue;
-          if (instances.count(k.second) && instances[k.second].class_id != class_id) continue;
-          best = v;
-          p = k.second;
-        }
-        if (p >= 0) used.insert(p);
-      }
-      double mask_iou = 0, box_iou = 0;
-      const auto pred = p >= 0 ? s.pred.find(p) : s.pred.end();
-      if (pred != s.pred.end()) {
-        const auto o = s.overlap.find({g, p});
-        const double inter = o == s.overlap.end() ? 0.0 : double(o->second);
-        mask_iou = inter / double(region.area + pred->second.area - inter);
-        box_iou = BoxIou(region.box, pred->second.box);
-      }
-      by_class[class_id].Add(mask_iou, box_iou);
-      all.Add(mask_iou, box_iou);
-    }
+    for (const auto& [g, r] : s.gt) gt_area[g] += r.area;
+    for (const auto& [p, r] : s.pred) pred_area[p] += r.area;
+    for (const auto& [k, v] : s.overlap) overlap[k] += v;
   }
-  if (all.mask.empty())
-    throw InputError(gt_dir.string(), "", "expected ground-truth objects of at least " +
-                                              std::to_string(options.min_pixels) + " pixels");
+  std::vector<std::tuple<double, int, int>> pairs;
+  pairs.reserve(overlap.size());
+  for (const auto& [k, v] : overlap)
+    pairs.emplace_back(double(v) / double(gt_area[k.first] + pred_area[k.second] - v), k.first,
+                       k.second);
+  std::sort(pairs.rbegin(), pairs.rend());
+  std::map<int, int> match;
+  std::set<int> used;
+  for (const auto& [iou, g, p] : pairs) {
+    if (match.count(g) || used.count(p)) continue;
+    match[g] = p;
+    used.insert(p);
+  }
+  return match;
+}
+
+// LabelMe: within the frame, the label instance of the same class that overlaps object g most.
+int MatchInFrame(const FrameStats& s, int g, int class_id, const std::map<int, Instance>& instances,
+                 std::set<int>* used) {
+  int p = -1;
+  long long best = 0;
+  for (const auto& [k, v] : s.overlap) {
+    if (k.first != g || used->count(k.second) || v <= best) continue;
+    const auto inst = instances.find(k.second);
+    if (inst != instances.end() && inst->second.class_id != class_id) continue;
+    best = v;
+    p = k.second;
+  }
+  if (p >= 0) used->insert(p);
+  return p;
+}
+
+// Adds one frame's objects to the per-class and overall scores.
+void ScoreFrame(const FrameStats& s, const std::map<int, int>& sequence_match,
+                const std::map<int, Instance>& instances, const LabelEvalOptions& options,
+                std::map<int, Accumulator>* by_class, Accumulator* all) {
+  const bool labelme = !options.labelme.empty();
+  std::set<int> used;
+  for (const auto& [g, region] : s.gt) {
+    if (region.area < options.min_pixels) continue;
+    int p = -1, class_id = -1;
+    if (!labelme) {
+      const auto it = sequence_match.find(g);
+      if (it != sequence_match.end()) p = it->second;
+      const auto inst = instances.find(p);
+      if (p >= 0 && inst != instances.end()) class_id = inst->second.class_id;
+    } else {
+      class_id = s.gt_class.at(g);
+      p = MatchInFrame(s, g, class_id, instances, &used);
+    }
+    double mask_iou = 0, box_iou = 0;
+    const auto pred = p >= 0 ? s.pred.find(p) : s.pred.end();
+    if (pred != s.pred.end()) {
+      const auto o = s.overlap.find({g, p});
+      const double inter = o == s.overlap.end() ? 0.0 : double(o->second);
+      mask_iou = inter / double(region.area + pred->second.area - inter);
+      box_iou = BoxIou(region.box, pred->second.box);
+    }
+    (*by_class)[class_id].Add(mask_iou, box_iou);
+    all->Add(mask_iou, box_iou);
+  }
+}
+
+void Summarize(const std::map<int, Accumulator>& by_class, const Accumulator& all,
+               const std::map<int, Instance>& instances, LabelEvalResult* result) {
   auto score = [](const Accumulator& a, ClassScore* c) {
     c->samples = static_cast<int>(a.mask.size());
     MeanStd(a.mask, &c->mask_iou_mean, &c->mask_iou_std);
@@ -250,14 +257,53 @@ LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& op
     c.class_id = class_id;
     c.name = "(unmatched)";
     for (const auto& [value, inst] : instances)
-      if (inst.class_id == class_id) c.name = inst.name.empty() ? "class " + std::to_string(class_id) : inst.name;
+      if (inst.class_id == class_id)
+        c.name = inst.name.empty() ? "class " + std::to_string(class_id) : inst.name;
     score(acc, &c);
-    result.classes.push_back(c);
-    result.mean_of_classes_mask += c.mask_iou_mean / static_cast<double>(by_class.size());
-    result.mean_of_classes_box += c.box_iou_mean / static_cast<double>(by_class.size());
+    result->classes.push_back(c);
+    result->mean_of_classes_mask += c.mask_iou_mean / static_cast<double>(by_class.size());
+    result->mean_of_classes_box += c.box_iou_mean / static_cast<double>(by_class.size());
   }
-  result.all.name = "all";
-  score(all, &result.all);
+  result->all.name = "all";
+  score(all, &result->all);
+}
+
+}  // namespace
+
+LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& options) {
+  if (options.gt_instances.empty() == options.labelme.empty())
+    throw InputError("--gt/--labelme", "", "expected exactly one ground truth");
+  const LabelsLayout labels = SceneLayout(scene).Labels();
+  std::map<int, Instance> instances;
+  std::map<std::string, int> class_by_name;
+  for (const LabelInstance& item : ReadInstancesJson(labels.InstancesJson())) {
+    instances[item.value] = {item.class_id, item.class_name};
+    if (!item.class_name.empty()) class_by_name[item.class_name] = item.class_id;
+  }
+  std::vector<std::string> stems;
+  for (const LabelledFrame& f : LabelledFrames(labels.root)) stems.push_back(f.stem);
+  if (stems.empty()) throw InputError(labels.InstanceDir().string(), "", "expected instance PNGs");
+  const fs::path gt_dir = options.gt_instances.empty() ? options.labelme : options.gt_instances;
+  if (!fs::is_directory(gt_dir))
+    throw InputError(gt_dir.string(), "", "expected a folder of ground truth");
+  const bool labelme = !options.labelme.empty();
+
+  const std::vector<FrameStats> stats = FrameOverlaps(labels, stems, options, class_by_name);
+  const std::map<int, int> sequence_match =
+      labelme ? std::map<int, int>() : MatchOverSequence(stats);
+  std::map<int, Accumulator> by_class;
+  Accumulator all;
+  LabelEvalResult result;
+  for (const FrameStats& s : stats) {
+    if (labelme && s.gt.empty() && s.gt_class.empty()) continue;
+    ++result.frames;
+    ScoreFrame(s, sequence_match, instances, options, &by_class, &all);
+  }
+  if (all.mask.empty())
+    throw InputError(gt_dir.string(), "",
+                     "expected ground-truth objects of at least " +
+                         std::to_string(options.min_pixels) + " pixels");
+  Summarize(by_class, all, instances, &result);
   return result;
 }
 

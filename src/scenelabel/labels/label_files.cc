@@ -129,7 +129,8 @@ void WriteObjectMeshes(const LabelsLayout& labels, const LabelMesh& label_mesh,
     Mesh object = mesh.SelectTriangles(mine);
     const Rigid3d box_from_world = box.WorldFromBox().Inverse();
     const Eigen::Matrix3f rotation = box_from_world.rotation.toRotationMatrix().cast<float>();
-    for (Eigen::Vector3f& v : object.vertices) v = (box_from_world * v.cast<double>()).cast<float>();
+    for (Eigen::Vector3f& v : object.vertices)
+      v = (box_from_world * v.cast<double>()).cast<float>();
     for (Eigen::Vector3f& n : object.normals) n = rotation * n;
     WriteMesh(labels.ObjectMesh(static_cast<int>(k)), object);
   }

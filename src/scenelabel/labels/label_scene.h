@@ -21,7 +21,7 @@ struct LabelOptions {
   std::vector<int> frames;            // frame indices (frames.csv) to label; empty = all
   int every = 1;                      // then every n-th of them
   bool remove_support = true;
-  bool refine = true;                 // re-fuse each box finer (needs the depth frames)
+  bool refine = true;  // re-fuse each box finer (needs the depth frames)
   SupportOptions support;
   RefineOptions fine;
   // Frames whose per-frame fitness in integrate_report.json is below this are dropped.

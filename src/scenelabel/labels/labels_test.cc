@@ -1,13 +1,12 @@
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "scenelabel/io/image_io.h"
-#include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/io/ply_io.h"
+#include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/labels/label_files.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
@@ -20,8 +19,10 @@ namespace {
 void AddCuboid(Mesh* mesh, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
   const int base = static_cast<int>(mesh->vertices.size());
   for (int i = 0; i < 8; ++i)
-    mesh->vertices.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
-  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    mesh->vertices.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(),
+                                i & 4 ? hi.z() : lo.z());
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& f : faces) {
     mesh->triangles.emplace_back(base + f[0], base + f[1], base + f[2]);
     mesh->triangles.emplace_back(base + f[0], base + f[2], base + f[3]);
@@ -79,8 +80,10 @@ TEST_F(FrameLabelerGolden, MasksBoxesCornersAndKeypointsAreWhatGeometrySays) {
   for (int v = 0; v < cam.height; ++v) {
     for (int u = 0; u < cam.width; ++u) {
       int expected = 0;
-      if (u >= 26 && u <= 33 && v >= 20 && v <= 27) expected = 1;
-      else if (u >= 31 && u <= 37 && v >= 21 && v <= 25) expected = 2;
+      if (u >= 26 && u <= 33 && v >= 20 && v <= 27)
+        expected = 1;
+      else if (u >= 31 && u <= 37 && v >= 21 && v <= 25)
+        expected = 2;
       EXPECT_EQ(labels.instance.at<uint16_t>(v, u), expected) << "pixel " << u << "," << v;
     }
   }
@@ -110,7 +113,7 @@ TEST_F(FrameLabelerGolden, MasksBoxesCornersAndKeypointsAreWhatGeometrySays) {
   EXPECT_LT((a.camera_from_box.translation - Eigen::Vector3d(-0.1, 0.0, 2.2)).norm(), 1e-12);
   EXPECT_NEAR(a.corners[0].x(), 31.5 + 40 * -0.31 / 1.99, 1e-9);  // corner (-, -, -)
   EXPECT_NEAR(a.corners[0].y(), 23.5 + 40 * -0.21 / 1.99, 1e-9);
-  EXPECT_NEAR(a.corners[7].x(), 31.5 + 40 * 0.11 / 2.41, 1e-9);   // corner (+, +, +)
+  EXPECT_NEAR(a.corners[7].x(), 31.5 + 40 * 0.11 / 2.41, 1e-9);  // corner (+, +, +)
   EXPECT_NEAR(a.corner_depths[7], 2.41, 1e-12);
   // Keypoints.
   ASSERT_EQ(labels.keypoints.size(), 3u);
@@ -127,14 +130,16 @@ TEST_F(FrameLabelerGolden, MasksBoxesCornersAndKeypointsAreWhatGeometrySays) {
 TEST_F(FrameLabelerGolden, TruncationAndAbsentObjects) {
   const FrameLabeler labeler(scene_, annotations_);
   // Moved 1.4 m to +x: A's front face spans u = -2.5..5.5 and leaves the image; B stays inside.
-  FrameLabels labels = labeler.Label(Camera(), Rigid3d(Eigen::Quaterniond::Identity(), {1.4, 0, 0}));
+  FrameLabels labels =
+      labeler.Label(Camera(), Rigid3d(Eigen::Quaterniond::Identity(), {1.4, 0, 0}));
   ASSERT_EQ(labels.boxes.size(), 2u);
   EXPECT_TRUE(labels.boxes[0].truncated);
   EXPECT_EQ(labels.boxes[0].visible_box.x_min, 0);
   EXPECT_FALSE(labels.boxes[1].truncated);
   // Looking the other way: no object is visible, so no entry and an empty mask.
-  labels = labeler.Label(Camera(), Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY())),
-                                           Eigen::Vector3d::Zero()));
+  labels = labeler.Label(
+      Camera(), Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY())),
+                        Eigen::Vector3d::Zero()));
   EXPECT_TRUE(labels.boxes.empty());
   EXPECT_EQ(cv::countNonZero(labels.instance), 0);
 }
@@ -146,7 +151,7 @@ TEST_F(FrameLabelerGolden, SmallestBoxWinsWhereBoxesOverlap) {
   const FrameLabels labels = labeler.Label(Camera(), Rigid3d());
   EXPECT_EQ(labels.instance.at<uint16_t>(24, 30), 2);  // A, now the second box
   EXPECT_EQ(labels.instance.at<uint16_t>(23, 36), 3);  // B
-  EXPECT_EQ(labels.boxes.size(), 2u);                   // the big box owns no pixel
+  EXPECT_EQ(labels.boxes.size(), 2u);                  // the big box owns no pixel
 }
 
 TEST_F(FrameLabelerGolden, TriangleStraddlingABoxFaceIsSplitAtTheFace) {
@@ -219,7 +224,8 @@ TEST_F(FrameLabelerGolden, LabelFilesFollowFormatsAndReadBack) {
   ASSERT_EQ(read.size(), 2u);
   EXPECT_EQ(read[0].class_name, "box");
   EXPECT_EQ(read[1].annotation_index, 1);
-  EXPECT_EQ(read[0].keypoints.size() + read[1].keypoints.size(), KeypointsPerBox(annotations_)[0].size() + KeypointsPerBox(annotations_)[1].size());
+  EXPECT_EQ(read[0].keypoints.size() + read[1].keypoints.size(),
+            KeypointsPerBox(annotations_)[0].size() + KeypointsPerBox(annotations_)[1].size());
   // objects/: each box's own triangles, in its box frame (inside half its dimensions).
   CreateDirectories(layout.ObjectsDir());
   WriteObjectMeshes(layout, labeler.label_mesh(), annotations_);
@@ -228,7 +234,8 @@ TEST_F(FrameLabelerGolden, LabelFilesFollowFormatsAndReadBack) {
     ASSERT_FALSE(object.triangles.empty()) << k;
     const Eigen::Vector3d half = 0.5 * annotations_.boxes[k].box.dimensions;
     for (const Eigen::Vector3f& v : object.vertices)
-      EXPECT_TRUE((v.cast<double>().cwiseAbs().array() <= half.array() + 0.05).all()) << v.transpose();
+      EXPECT_TRUE((v.cast<double>().cwiseAbs().array() <= half.array() + 0.05).all())
+          << v.transpose();
   }
   // A malformed file names itself and the line.
   WriteFileAtomic(dir / "bad.csv", std::string(kBbox2dHeader) + "\n0,1,2\n");

@@ -81,7 +81,8 @@ std::vector<Plane> FindSupportPlanes(const Mesh& scene, const OrientedBox& box,
     if (best_count < needed) break;
     std::vector<Eigen::Vector3d> inliers;
     for (size_t j : free)
-      if (OnPlane(best, points[j], normals[j], options.inlier_m, cos_max)) inliers.push_back(points[j]);
+      if (OnPlane(best, points[j], normals[j], options.inlier_m, cos_max))
+        inliers.push_back(points[j]);
     const Plane refined = FitPlane(inliers, best.normal);
     for (size_t j : free)
       if (OnPlane(refined, points[j], normals[j], options.inlier_m, cos_max)) taken[j] = 1;
@@ -123,7 +124,8 @@ size_t RemoveSupport(LabelMesh* mesh, const Annotations& annotations,
   if (!mesh->mesh.HasNormals()) mesh->mesh.ComputeVertexNormals();
   size_t released = 0;
   for (size_t k = 0; k < annotations.boxes.size(); ++k) {
-    const std::vector<Plane> planes = FindSupportPlanes(mesh->mesh, annotations.boxes[k].box, options);
+    const std::vector<Plane> planes =
+        FindSupportPlanes(mesh->mesh, annotations.boxes[k].box, options);
     std::vector<char> owned(mesh->owner.size(), 0);
     for (size_t t = 0; t < owned.size(); ++t) owned[t] = mesh->owner[t] == static_cast<int>(k);
     const std::vector<char> support = OnSupport(mesh->mesh, planes, owned, options);
@@ -189,24 +191,22 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
   const int n = frames.size();
   tbb::parallel_pipeline(
       8,
-      tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
-                                  [&](tbb::flow_control& fc) {
-                                    while (next < n && !use[next]) ++next;
-                                    if (next >= n) {
-                                      fc.stop();
-                                      return -1;
-                                    }
-                                    return next++;
-                                  }) &
-          tbb::make_filter<int, Item>(tbb::filter_mode::parallel,
-                                      [&](int i) { return Item{i, frames.LoadDepth(i)}; }) &
-          tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, [&](const Item& item) {
-            tbb::parallel_for(0, num_boxes, [&](int k) {
-              if (!in_view(k, poses[item.index])) return;
-              volumes[k]->Integrate(item.depth, depth_camera, cv::Mat(), PinholeCamera(),
-                                    poses[item.index]);
-            });
-          }));
+      tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) {
+        while (next < n && !use[next]) ++next;
+        if (next >= n) {
+          fc.stop();
+          return -1;
+        }
+        return next++;
+      }) & tbb::make_filter<int, Item>(tbb::filter_mode::parallel, [&](int i) {
+        return Item{i, frames.LoadDepth(i)};
+      }) & tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, [&](const Item& item) {
+        tbb::parallel_for(0, num_boxes, [&](int k) {
+          if (!in_view(k, poses[item.index])) return;
+          volumes[k]->Integrate(item.depth, depth_camera, cv::Mat(), PinholeCamera(),
+                                poses[item.index]);
+        });
+      }));
 
   // Replace each box's coarse triangles by the fine ones that meet the box.
   std::vector<Mesh> fine(num_boxes);
@@ -217,8 +217,9 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
     std::vector<char> keep(m.triangles.size(), 0);
     for (size_t t = 0; t < m.triangles.size(); ++t) {
       const Eigen::Vector3i& tri = m.triangles[t];
-      keep[t] = box.MeetsTriangle(m.vertices[tri.x()].cast<double>(), m.vertices[tri.y()].cast<double>(),
-                                  m.vertices[tri.z()].cast<double>());
+      keep[t] =
+          box.MeetsTriangle(m.vertices[tri.x()].cast<double>(), m.vertices[tri.y()].cast<double>(),
+                            m.vertices[tri.z()].cast<double>());
     }
     if (support) {
       const std::vector<Plane> planes = FindSupportPlanes(mesh->mesh, box, *support);
@@ -246,7 +247,8 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
   for (int k = 0; k < num_boxes; ++k) {
     if (!refined[k]) continue;
     Mesh& m = fine[k];
-    if (out.mesh.HasColors() && !m.HasColors()) m.colors.assign(m.vertices.size(), Eigen::Vector3f(0.5f, 0.5f, 0.5f));
+    if (out.mesh.HasColors() && !m.HasColors())
+      m.colors.assign(m.vertices.size(), Eigen::Vector3f(0.5f, 0.5f, 0.5f));
     out.mesh.Append(m);
     out.owner.insert(out.owner.end(), m.triangles.size(), k);
     stats.fine_triangles += m.triangles.size();

@@ -23,14 +23,14 @@ class SceneFrames;
 
 struct Plane {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitY();  // unit
-  double offset = 0.0;                                 // normal . p = offset on the plane
+  double offset = 0.0;                                // normal . p = offset on the plane
   double Distance(const Eigen::Vector3d& p) const { return normal.dot(p) - offset; }
 };
 
 struct SupportOptions {
-  double shell_m = 0.06;          // width of the shell searched for support planes
-  double inlier_m = 0.012;        // plane distance of a support point
-  double max_normal_deg = 35.0;   // normal agreement of a support point
+  double shell_m = 0.06;             // width of the shell searched for support planes
+  double inlier_m = 0.012;           // plane distance of a support point
+  double max_normal_deg = 35.0;      // normal agreement of a support point
   double min_shell_fraction = 0.15;  // a plane must hold this much of the shell
   int max_planes = 3;
 };
@@ -46,9 +46,9 @@ size_t RemoveSupport(LabelMesh* mesh, const Annotations& annotations,
                      const SupportOptions& options = {});
 
 struct RefineOptions {
-  double voxel_size = 0.003;      // metres (3 mm scored best on synth: 2, 3, 4 mm measured)
+  double voxel_size = 0.003;  // metres (3 mm scored best on synth: 2, 3, 4 mm measured)
   double truncation_voxels = 4.0;
-  double margin_m = 0.03;         // the region fused is the box grown by this
+  double margin_m = 0.03;  // the region fused is the box grown by this
   float min_weight = 3.0f;
   // The fine mesh is decimated where that moves it by at most this (metres; 0 = keep it all).
   double simplify_error_m = 0.0003;

@@ -32,7 +32,7 @@ struct PreviewOptions {
   std::filesystem::path out;  // folder of PNGs, or a file ending in .mp4; default <scene>/preview
   std::vector<int> frames;    // frame indices; empty = all labelled
   int every = 1;
-  double scale = 0.5;         // output size relative to the colour frames
+  double scale = 0.5;  // output size relative to the colour frames
 };
 
 struct PreviewResult {

@@ -6,9 +6,10 @@
 #include <nlohmann/json.hpp>
 
 #include "scenelabel/io/ply_io.h"
-#include "scenelabel/recon/mesh_clean.h"
 #include "scenelabel/io/poses.h"
+#include "scenelabel/recon/mesh_clean.h"
 #include "scenelabel/util/error.h"
+#include "scenelabel/util/fault.h"
 #include "scenelabel/util/fs.h"
 #include "scenelabel/util/log.h"
 #include "scenelabel/util/progress.h"
@@ -22,7 +23,8 @@ void IntegrateOptions::Validate() const {
   if (fuse_every < 1) throw InputError("--fuse-every", "", "expected an integer >= 1");
   if (frames.confidence_threshold < 0 || frames.confidence_threshold > 2)
     throw InputError("--confidence", "", "expected 0, 1 or 2");
-  if (!(mapping.keyframe_translation_m > 0)) throw InputError("--keyframe-distance", "", "expected metres > 0");
+  if (!(mapping.keyframe_translation_m > 0))
+    throw InputError("--keyframe-distance", "", "expected metres > 0");
 }
 
 namespace {
@@ -76,8 +78,10 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
   // 2. Fusion, with a depth check of every frame against its nearest keyframe.
   const auto t_fusion = Clock::now();
   TsdfVolume volume(options.tsdf);
-  const int reduction = frames.has_color() ? frames.ColorReductionFor(2 * frames.depth_camera().width) : 1;
-  const PinholeCamera color_camera = frames.has_color() ? frames.ColorCamera(reduction) : PinholeCamera();
+  const int reduction =
+      frames.has_color() ? frames.ColorReductionFor(2 * frames.depth_camera().width) : 1;
+  const PinholeCamera color_camera =
+      frames.has_color() ? frames.ColorCamera(reduction) : PinholeCamera();
   std::vector<AlignmentStats> per_frame(n);
   std::vector<bool> scored(n, false);
   std::vector<std::string> dropped = mapping.dropped_reason;
@@ -99,56 +103,51 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
   Progress progress("fuse", (n + options.fuse_every - 1) / options.fuse_every);
   tbb::parallel_pipeline(
       6,
-      tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
-                                  [&](tbb::flow_control& fc) -> int {
-                                    if (next >= n) {
-                                      fc.stop();
-                                      return -1;
-                                    }
-                                    const int i = next;
-                                    next += options.fuse_every;
-                                    return i;
-                                  }) &
-          tbb::make_filter<int, Loaded>(
-              tbb::filter_mode::parallel,
-              [&](int i) {
-                Loaded l;
-                l.index = i;
-                if (!dropped[i].empty()) return l;
-                l.depth = frames.LoadDepth(i);
-                if (cv::countNonZero(l.depth > 0) < 0.01 * l.depth.total()) {
-                  l.depth.release();
-                  return l;
-                }
-                l.color = frames.LoadColor(i, reduction);
-                if (nearest_kf[i] >= 0 && !mapping.keyframe_frames.empty()) {
-                  const int k = nearest_kf[i];
-                  const RgbdFrame working = frames.ToWorking(l.depth, cv::Mat());
-                  const Rigid3d kf_from_frame =
-                      mapping.world_from_camera[mapping.keyframes[k]].Inverse() *
-                      mapping.world_from_camera[i];
-                  l.stats = MeasureAlignment(working, mapping.keyframe_frames[k], kf_from_frame,
-                                             mapping_options.registration.inlier_distance, 4);
-                  l.scored = true;
-                }
-                return l;
-              }) &
-          tbb::make_filter<Loaded, void>(tbb::filter_mode::serial_in_order, [&](Loaded l) {
-            if (l.index < 0) return;
-            if (dropped[l.index].empty() && l.depth.empty()) {
-              dropped[l.index] = "depth empty";
-              LogWarning(frames.layout().DepthPath(frames.stem(l.index)).string() +
-                         ": no valid depth, frame skipped");
-            }
-            if (!l.depth.empty()) {
-              volume.Integrate(l.depth, frames.depth_camera(), l.color, color_camera,
-                               mapping.world_from_camera[l.index]);
-              ++fused;
-            }
-            per_frame[l.index] = l.stats;
-            scored[l.index] = l.scored;
-            progress.Advance();
-          }));
+      tbb::make_filter<void,
+                       int>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) -> int {
+        if (next >= n) {
+          fc.stop();
+          return -1;
+        }
+        const int i = next;
+        next += options.fuse_every;
+        return i;
+      }) & tbb::make_filter<int, Loaded>(tbb::filter_mode::parallel, [&](int i) {
+        Loaded l;
+        l.index = i;
+        if (!dropped[i].empty()) return l;
+        l.depth = frames.LoadDepth(i);
+        if (cv::countNonZero(l.depth > 0) < 0.01 * l.depth.total()) {
+          l.depth.release();
+          return l;
+        }
+        l.color = frames.LoadColor(i, reduction);
+        if (nearest_kf[i] >= 0 && !mapping.keyframe_frames.empty()) {
+          const int k = nearest_kf[i];
+          const RgbdFrame working = frames.ToWorking(l.depth, cv::Mat());
+          const Rigid3d kf_from_frame = mapping.world_from_camera[mapping.keyframes[k]].Inverse() *
+                                        mapping.world_from_camera[i];
+          l.stats = MeasureAlignment(working, mapping.keyframe_frames[k], kf_from_frame,
+                                     mapping_options.registration.inlier_distance, 4);
+          l.scored = true;
+        }
+        return l;
+      }) & tbb::make_filter<Loaded, void>(tbb::filter_mode::serial_in_order, [&](const Loaded& l) {
+        if (l.index < 0) return;
+        if (dropped[l.index].empty() && l.depth.empty()) {
+          dropped[l.index] = "depth empty";
+          LogWarning(frames.layout().DepthPath(frames.stem(l.index)).string() +
+                     ": no valid depth, frame skipped");
+        }
+        if (!l.depth.empty()) {
+          volume.Integrate(l.depth, frames.depth_camera(), l.color, color_camera,
+                           mapping.world_from_camera[l.index]);
+          ++fused;
+        }
+        per_frame[l.index] = l.stats;
+        scored[l.index] = l.scored;
+        progress.Advance();
+      }));
   progress.Finish();
   const double seconds_fusion = Since(t_fusion);
   if (fused == 0) {
@@ -170,15 +169,17 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
 
   // 4. Outputs, staged together.
   const auto t_write = Clock::now();
+  KillPoint("integrate.fused");
   StagedDir staged(frames.layout().SceneDir(), /*overwrite=*/true);
-  WriteTrajectoryLog(staged.path() / "trajectory.log", mapping.world_from_camera);
-  WriteMesh(staged.path() / "integrated.ply", mesh);
+  const ReconLayout out(staged.path());
+  WriteTrajectoryLog(out.TrajectoryLog(), mapping.world_from_camera);
+  WriteMesh(out.IntegratedMesh(), mesh);
   if (options.write_cloud) {
     PointCloud cloud;
     cloud.points = mesh.vertices;
     cloud.normals = mesh.normals;
     cloud.colors = mesh.colors;
-    WritePointCloud(staged.path() / "cloud.ply", cloud);
+    WritePointCloud(out.Cloud(), cloud);
   }
   int num_dropped = 0;
   nlohmann::json dropped_json = nlohmann::json::array();
@@ -191,8 +192,8 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
   std::vector<bool> is_kf(n, false);
   for (int k : mapping.keyframes) is_kf[k] = true;
   for (int i = 0; i < n; ++i) {
-    nlohmann::json f = {{"frame", frames.records()[i].frame}, {"keyframe", is_kf[i]},
-                        {"used", dropped[i].empty()}};
+    nlohmann::json f = {
+        {"frame", frames.records()[i].frame}, {"keyframe", is_kf[i]}, {"used", dropped[i].empty()}};
     if (scored[i]) {
       f["fitness"] = per_frame[i].fitness;
       f["rmse_m"] = per_frame[i].rmse;
@@ -218,14 +219,20 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
   const double seconds_write_partial = Since(t_write);
   nlohmann::json report = {
       {"version", 1},
-      {"frames", {{"total", n}, {"fused", fused}, {"dropped", num_dropped}, {"dropped_frames", dropped_json}}},
+      {"frames",
+       {{"total", n},
+        {"fused", fused},
+        {"dropped", num_dropped},
+        {"dropped_frames", dropped_json}}},
       {"poses",
        {{"mode", PoseModeName(mapping.mode)},
         {"input", PoseSourceName(frames.info().pose_source)},
         {"refined", mapping.mode != PoseMode::kKeep},
-        {"registration", mapping.mode == PoseMode::kKeep ? "none" : RegistrationMethodName(mapping.method)},
+        {"registration",
+         mapping.mode == PoseMode::kKeep ? "none" : RegistrationMethodName(mapping.method)},
         {"keyframes", keyframes},
-        {"loop_closures", {{"accepted", mapping.loops_accepted}, {"rejected", mapping.loops_rejected}}},
+        {"loop_closures",
+         {{"accepted", mapping.loops_accepted}, {"rejected", mapping.loops_rejected}}},
         {"max_correction_m", mapping.max_correction_m},
         {"edges", edges}}},
       {"fusion",
@@ -233,7 +240,8 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
         {"truncation_m", options.tsdf.voxel_size * options.tsdf.truncation_voxels},
         {"max_depth_m", options.tsdf.max_depth},
         {"min_weight", options.min_weight},
-        {"confidence_threshold", frames.has_confidence() ? options.frames.confidence_threshold : -1},
+        {"confidence_threshold",
+         frames.has_confidence() ? options.frames.confidence_threshold : -1},
         {"color_size", {color_camera.width, color_camera.height}},
         {"blocks", volume.num_blocks()},
         {"memory_mb", volume.MemoryBytes() / 1e6}}},
@@ -254,7 +262,7 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
         {"mesh", seconds_mesh},
         {"write", seconds_write_partial},
         {"total", Since(t_start)}}}};
-  WriteFileAtomic(staged.path() / "integrate_report.json", report.dump(2) + "\n");
+  WriteFileAtomic(out.Report(), report.dump(2) + "\n");
   staged.Commit();
 
   IntegrateResult result;

@@ -3,10 +3,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <numeric>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <numeric>
 #include <optional>
 
 #include "scenelabel/recon/features.h"
@@ -19,10 +19,14 @@ namespace scenelabel {
 
 const char* PoseModeName(PoseMode mode) {
   switch (mode) {
-    case PoseMode::kAuto: return "auto";
-    case PoseMode::kKeep: return "keep";
-    case PoseMode::kRefine: return "refine";
-    case PoseMode::kSlam: return "slam";
+    case PoseMode::kAuto:
+      return "auto";
+    case PoseMode::kKeep:
+      return "keep";
+    case PoseMode::kRefine:
+      return "refine";
+    case PoseMode::kSlam:
+      return "slam";
   }
   return "?";
 }
@@ -56,7 +60,7 @@ Rigid3d Interpolate(const Rigid3d& a, const Rigid3d& b, double s) {
 struct PairJob {
   int a = 0, b = 0;  // keyframe numbers; source a, target b
   std::string kind;
-  Rigid3d init;      // target_from_source guess
+  Rigid3d init;  // target_from_source guess
   RegistrationResult result;
   bool accepted = false;
   std::string reason;
@@ -74,9 +78,9 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
   PoseMode mode = options.mode;
   const PoseSource source = frames.info().pose_source;
   if (mode == PoseMode::kAuto) {
-    mode = source == PoseSource::kOdometry   ? PoseMode::kRefine
-           : source == PoseSource::kNone     ? PoseMode::kSlam
-                                             : PoseMode::kKeep;
+    mode = source == PoseSource::kOdometry ? PoseMode::kRefine
+           : source == PoseSource::kNone   ? PoseMode::kSlam
+                                           : PoseMode::kKeep;
   }
   if (mode == PoseMode::kRefine && source == PoseSource::kNone) {
     throw InputError(frames.layout().FramesCsv().string(), "",
@@ -260,7 +264,8 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
       for (int a = 0; a + 1 < b; ++a) {
         const Rigid3d guess = prior[kf[b]].Inverse() * prior[kf[a]];
         const AlignmentStats s = MeasureAlignment(kf_frames[a], kf_frames[b], guess, 0.1, 8);
-        if (s.overlap * s.fitness >= options.min_candidate_overlap) scored.emplace_back(a, s.overlap);
+        if (s.overlap * s.fitness >= options.min_candidate_overlap)
+          scored.emplace_back(a, s.overlap);
       }
       // Prefer the oldest (the longest loops), spread apart.
       std::vector<int> chosen;
@@ -304,7 +309,8 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
     std::vector<int> per_kf(num_kf, 0);
     std::vector<size_t> order(pairs.size());
     std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return matches[x] > matches[y]; });
+    std::sort(order.begin(), order.end(),
+              [&](size_t x, size_t y) { return matches[x] > matches[y]; });
     for (size_t p : order) {
       const auto [a, b] = pairs[p];
       if (!guess[p] || matches[p] < options.min_appearance_matches) continue;
@@ -331,7 +337,8 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
     const double dist = (prior[kf[job.a]].translation - prior[kf[job.b]].translation).norm();
     const double t_gate = mode == PoseMode::kRefine ? 0.04 + 0.04 * dist : 0.3 + 0.1 * dist;
     const double r_gate = (mode == PoseMode::kRefine ? 3.0 + 2.0 * dist : 15.0) * kDeg;
-    if (dev.translation.norm() > t_gate || RotationAngle(dev.rotation, Eigen::Quaterniond::Identity()) > r_gate)
+    if (dev.translation.norm() > t_gate ||
+        RotationAngle(dev.rotation, Eigen::Quaterniond::Identity()) > r_gate)
       return std::string("disagrees with the prior");
     return std::string();
   };
@@ -347,8 +354,8 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
       job.reason = gate(job);
       if (!job.reason.empty() && can_use_features) {
         int matches = 0;
-        const auto guess = FeaturePose(*features[job.a], *features[job.b],
-                                       kf_frames[job.b].camera, &matches);
+        const auto guess =
+            FeaturePose(*features[job.a], *features[job.b], kf_frames[job.b].camera, &matches);
         if (guess) {
           PairJob retry = job;
           retry.result = Register(*kf_reg[job.a], *kf_reg[job.b], *guess, reg);
@@ -395,8 +402,8 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
     e.source = jobs[j].a;
     e.target = jobs[j].b;
     e.target_from_source = jobs[j].result.target_from_source;
-    e.sqrt_information = SqrtInformationFromRegistration(jobs[j].result.information,
-                                                         options.registration_sigma_m);
+    e.sqrt_information =
+        SqrtInformationFromRegistration(jobs[j].result.information, options.registration_sigma_m);
     // In tracking mode the sequential edges are the backbone; everything else may be wrong.
     e.robust = !(mode == PoseMode::kSlam && jobs[j].kind == "sequential");
     edge_of_job[j] = static_cast<int>(graph.edges.size());
@@ -466,14 +473,16 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
     // Frames that could not be tracked: the pose of the nearest tracked frame before them.
     int last_good = -1;
     for (int i = 0; i < n; ++i) {
-      if (anchor[i] >= 0) last_good = i;
-      else if (last_good >= 0) out.world_from_camera[i] = out.world_from_camera[last_good];
+      if (anchor[i] >= 0)
+        last_good = i;
+      else if (last_good >= 0)
+        out.world_from_camera[i] = out.world_from_camera[last_good];
     }
   }
   for (int i = 0; i < n; ++i) {
-    out.max_correction_m = std::max(out.max_correction_m,
-                                    (out.world_from_camera[i].translation -
-                                     records[i].world_from_camera.translation).norm());
+    out.max_correction_m = std::max(
+        out.max_correction_m,
+        (out.world_from_camera[i].translation - records[i].world_from_camera.translation).norm());
   }
   out.keyframe_frames = std::move(kf_frames);
   return out;

@@ -52,8 +52,8 @@ struct MappingEdge {
 struct MappingResult {
   PoseMode mode = PoseMode::kKeep;
   RegistrationMethod method = RegistrationMethod::kHybrid;
-  std::vector<Rigid3d> world_from_camera;  // one per frame
-  std::vector<int> keyframes;              // frame positions (0-based rows of frames.csv)
+  std::vector<Rigid3d> world_from_camera;   // one per frame
+  std::vector<int> keyframes;               // frame positions (0-based rows of frames.csv)
   std::vector<std::string> dropped_reason;  // one per frame; empty = used
   std::vector<MappingEdge> edges;
   int loops_accepted = 0, loops_rejected = 0;

@@ -2,11 +2,11 @@
 
 #include <open3d/core/Tensor.h>
 #include <open3d/t/geometry/RaycastingScene.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <random>
-#include <tbb/parallel_for.h>
 #include <cmath>
+#include <random>
 
 #include "scenelabel/render/ray_caster.h"
 #include "scenelabel/util/error.h"

@@ -10,12 +10,12 @@
 namespace scenelabel {
 
 struct MeshMetrics {
-  double accuracy_mean_m = 0;    // mean distance from the mesh's vertices to the reference
+  double accuracy_mean_m = 0;  // mean distance from the mesh's vertices to the reference
   double accuracy_median_m = 0;
   double accuracy_p90_m = 0;
-  double completeness = 0;       // fraction of the observed reference surface within threshold
+  double completeness = 0;  // fraction of the observed reference surface within threshold
   double threshold_m = 0;
-  double observed_area_m2 = 0;   // reference area seen by the cameras
+  double observed_area_m2 = 0;  // reference area seen by the cameras
   size_t samples = 0;
 };
 

@@ -82,7 +82,8 @@ struct GravityCost {
 
 }  // namespace
 
-Eigen::Matrix<double, 6, 1> EdgeResidual(const PoseGraphEdge& edge, const Rigid3d& world_from_source,
+Eigen::Matrix<double, 6, 1> EdgeResidual(const PoseGraphEdge& edge,
+                                         const Rigid3d& world_from_source,
                                          const Rigid3d& world_from_target) {
   double e[6];
   RelativeError(world_from_source.rotation.coeffs().data(), world_from_source.translation.data(),
@@ -159,9 +160,9 @@ PoseGraphSummary OptimizePoseGraph(PoseGraph* graph, double cauchy_scale, int ma
   }
   for (size_t k = 0; k < graph->edges.size(); ++k) {
     const PoseGraphEdge& e = graph->edges[k];
-    summary.edge_chi2[k] = EdgeResidual(e, graph->world_from_node[e.source],
-                                        graph->world_from_node[e.target])
-                               .squaredNorm();
+    summary.edge_chi2[k] =
+        EdgeResidual(e, graph->world_from_node[e.source], graph->world_from_node[e.target])
+            .squaredNorm();
   }
   return summary;
 }

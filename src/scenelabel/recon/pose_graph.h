@@ -47,7 +47,8 @@ Matrix6d SqrtInformationFromSigmas(double rotation_rad, double translation_m);
 Matrix6d SqrtInformationFromRegistration(const Matrix6d& information, double sigma_m);
 
 // The residual of one edge for given node poses (for diagnostics and tests).
-Eigen::Matrix<double, 6, 1> EdgeResidual(const PoseGraphEdge& edge, const Rigid3d& world_from_source,
+Eigen::Matrix<double, 6, 1> EdgeResidual(const PoseGraphEdge& edge,
+                                         const Rigid3d& world_from_source,
                                          const Rigid3d& world_from_target);
 
 // Optimises graph->world_from_node in place.

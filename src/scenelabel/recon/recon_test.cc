@@ -113,15 +113,18 @@ TEST(TsdfOptions, RejectsNonsense) {
 }
 
 Rigid3d Pose(double yaw_deg, const Eigen::Vector3d& t) {
-  return Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitY())), t);
+  return Rigid3d(
+      Eigen::Quaterniond(Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitY())), t);
 }
 
 TEST(PoseGraph, RecoversAChainFromRelativeMeasurementsAndRejectsAWrongLoop) {
   std::vector<Rigid3d> truth;
-  for (int i = 0; i < 10; ++i) truth.push_back(Pose(10.0 * i, Eigen::Vector3d(0.1 * i, 0, 0.02 * i * i)));
+  for (int i = 0; i < 10; ++i)
+    truth.push_back(Pose(10.0 * i, Eigen::Vector3d(0.1 * i, 0, 0.02 * i * i)));
   PoseGraph graph;
   // Start from a drifted guess.
-  for (int i = 0; i < 10; ++i) graph.world_from_node.push_back(Pose(12.0 * i, truth[i].translation * 1.1));
+  for (int i = 0; i < 10; ++i)
+    graph.world_from_node.push_back(Pose(12.0 * i, truth[i].translation * 1.1));
   graph.world_from_node[0] = truth[0];
   auto edge = [&](int a, int b, const Rigid3d& m, bool robust) {
     PoseGraphEdge e;
@@ -135,13 +138,16 @@ TEST(PoseGraph, RecoversAChainFromRelativeMeasurementsAndRejectsAWrongLoop) {
   for (int i = 1; i < 10; ++i) edge(i - 1, i, truth[i].Inverse() * truth[i - 1], false);
   edge(0, 9, truth[9].Inverse() * truth[0], true);
   // A wrong loop: 30 cm off.
-  edge(2, 7, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.3, 0, 0)) * (truth[7].Inverse() * truth[2]), true);
+  edge(2, 7,
+       Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.3, 0, 0)) *
+           (truth[7].Inverse() * truth[2]),
+       true);
   const PoseGraphSummary s = OptimizePoseGraph(&graph);
   for (int i = 0; i < 10; ++i) {
     EXPECT_LT((graph.world_from_node[i].translation - truth[i].translation).norm(), 0.01) << i;
     EXPECT_LT(RotationAngle(graph.world_from_node[i].rotation, truth[i].rotation), 0.01) << i;
   }
-  EXPECT_LT(s.edge_chi2[9], 1.0);    // the true loop fits
+  EXPECT_LT(s.edge_chi2[9], 1.0);     // the true loop fits
   EXPECT_GT(s.edge_chi2[10], 100.0);  // the wrong one stands out
 }
 
@@ -153,11 +159,14 @@ TEST(PoseGraph, GravityPriorKeepsUpDirection) {
   e.source = 0;
   e.target = 1;
   // A measurement that tilts node 1 by 2 degrees about x, weakly weighted in rotation.
-  e.target_from_source = Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitX())), Eigen::Vector3d::Zero());
+  e.target_from_source =
+      Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitX())),
+              Eigen::Vector3d::Zero());
   e.sqrt_information = SqrtInformationFromSigmas(0.1, 0.01);
   graph.edges.push_back(e);
   OptimizePoseGraph(&graph);
-  const Eigen::Vector3d up = graph.world_from_node[1].rotation.conjugate() * Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d up =
+      graph.world_from_node[1].rotation.conjugate() * Eigen::Vector3d::UnitY();
   EXPECT_GT(up.y(), std::cos(0.005));
 }
 
@@ -251,8 +260,8 @@ class QuadScene {
         const size_t k = hits.Index(v, u);
         if (hits.depth[k] <= 0) continue;
         f.depth.at<float>(v, u) = hits.depth[k];
-        f.gray.at<float>(v, u) =
-            static_cast<float>(texture(pose * cam.Unproject({double(u), double(v)}, hits.depth[k])));
+        f.gray.at<float>(v, u) = static_cast<float>(
+            texture(pose * cam.Unproject({double(u), double(v)}, hits.depth[k])));
       }
     }
     return f;
@@ -266,10 +275,10 @@ class QuadScene {
 TEST(Registration, HybridOdometryRecoversAKnownMotion) {
   // A textured room with a box and a slanted panel.
   QuadScene room;
-  room.Quad({-2, -1, 3}, {2, -1, 3}, {2, 1.5, 3}, {-2, 1.5, 3});          // back wall
-  room.Quad({-2, 1, 0}, {2, 1, 0}, {2, 1, 3}, {-2, 1, 3});                // floor
-  room.Quad({-1, -1, 0}, {-1, -1, 3}, {-1, 1, 3}, {-1, 1, 0});            // left wall
-  room.Quad({0.2, 0.2, 1.5}, {0.6, 0.2, 1.5}, {0.6, 1, 1.5}, {0.2, 1, 1.5});  // a box: front,
+  room.Quad({-2, -1, 3}, {2, -1, 3}, {2, 1.5, 3}, {-2, 1.5, 3});                  // back wall
+  room.Quad({-2, 1, 0}, {2, 1, 0}, {2, 1, 3}, {-2, 1, 3});                        // floor
+  room.Quad({-1, -1, 0}, {-1, -1, 3}, {-1, 1, 3}, {-1, 1, 0});                    // left wall
+  room.Quad({0.2, 0.2, 1.5}, {0.6, 0.2, 1.5}, {0.6, 1, 1.5}, {0.2, 1, 1.5});      // a box: front,
   room.Quad({0.2, 0.2, 1.5}, {0.2, 0.2, 1.9}, {0.6, 0.2, 1.9}, {0.6, 0.2, 1.5});  // top,
   room.Quad({0.2, 0.2, 1.5}, {0.2, 1, 1.5}, {0.2, 1, 1.9}, {0.2, 0.2, 1.9});      // side
   room.Quad({-0.6, 0.5, 1.2}, {-0.3, 0.5, 1.2}, {-0.3, 1, 1.0}, {-0.6, 1, 1.0});  // a slanted panel
@@ -320,7 +329,8 @@ TEST(Features, PnpOnOrbMatchesRecoversAWideMotion) {
   cam.cy = 119.5;
   auto texture = [](const Eigen::Vector3d& p) {
     const auto cell = [](double x) { return static_cast<int64_t>(std::floor(x / 0.06)); };
-    uint64_t h = static_cast<uint64_t>(cell(p.x()) * 73856093 ^ cell(p.y()) * 19349663 ^ cell(p.z()) * 83492791);
+    uint64_t h = static_cast<uint64_t>(cell(p.x()) * 73856093 ^ cell(p.y()) * 19349663 ^
+                                       cell(p.z()) * 83492791);
     h ^= h >> 13;
     h *= 0x5bd1e995;
     h ^= h >> 15;
@@ -350,7 +360,8 @@ TEST(RemoveSmallComponents, DropsFloatersAndCompactsVertices) {
     const int base = static_cast<int>(mesh.vertices.size());
     for (int i = 0; i < triangles + 2; ++i)
       mesh.vertices.emplace_back(x0 + 0.01f * i, float(i % 2), 0.f);
-    for (int i = 0; i < triangles; ++i) mesh.triangles.emplace_back(base + i, base + i + 1, base + i + 2);
+    for (int i = 0; i < triangles; ++i)
+      mesh.triangles.emplace_back(base + i, base + i + 1, base + i + 2);
   };
   strip(150, 0.f);
   strip(5, 10.f);
@@ -374,9 +385,12 @@ TEST(FilterDepthEdges, DropsPixelsOnDepthStepsOnly) {
   for (int row = 0; row < 10; ++row) {
     for (int col = 0; col < 10; ++col) {
       const bool edge = col == 4 || col == 5;
-      if (row == 0 && col == 0) EXPECT_EQ(depth.at<float>(row, col), 0.0f);
-      else if (edge) EXPECT_EQ(depth.at<float>(row, col), 0.0f) << row << "," << col;
-      else EXPECT_GT(depth.at<float>(row, col), 0.0f) << row << "," << col;
+      if (row == 0 && col == 0)
+        EXPECT_EQ(depth.at<float>(row, col), 0.0f);
+      else if (edge)
+        EXPECT_EQ(depth.at<float>(row, col), 0.0f) << row << "," << col;
+      else
+        EXPECT_GT(depth.at<float>(row, col), 0.0f) << row << "," << col;
     }
   }
 }

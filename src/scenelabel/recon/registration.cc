@@ -6,15 +6,15 @@
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/geometry/RGBDImage.h>
 #include <open3d/pipelines/odometry/Odometry.h>
+#include <open3d/pipelines/registration/GeneralizedICP.h>
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/pipelines/registration/TransformationEstimation.h>
 #include <open3d/utility/Logging.h>
 
 #include <cmath>
-#include <cstring>
-#include <open3d/pipelines/registration/GeneralizedICP.h>
-#include <opencv2/imgproc.hpp>
 #include <cstdlib>
+#include <cstring>
+#include <opencv2/imgproc.hpp>
 
 #include "scenelabel/util/error.h"
 
@@ -71,7 +71,8 @@ AlignmentStats MeasureAlignment(const RgbdFrame& source, const RgbdFrame& target
   stats.fitness = overlap > 0 ? double(inliers) / overlap : 0.0;
   stats.rmse = inliers > 0 ? std::sqrt(sum_sq / inliers) : 0.0;
   stats.inliers = static_cast<int>(inliers);
-  if (information) *information = inliers > 0 ? Matrix6d(info / double(inliers)) : Matrix6d::Identity();
+  if (information)
+    *information = inliers > 0 ? Matrix6d(info / double(inliers)) : Matrix6d::Identity();
   return stats;
 }
 
@@ -132,8 +133,8 @@ RegistrationFrame::RegistrationFrame(const RgbdFrame& input, const RegistrationO
   }
   if (options.method == RegistrationMethod::kHybrid) {
     SL_CHECK(!frame.gray.empty() && frame.gray.size() == frame.depth.size());
-    impl_->rgbd = std::make_shared<o3d::geometry::RGBDImage>(ToOpen3D(frame.gray),
-                                                              ToOpen3D(frame.depth));
+    impl_->rgbd =
+        std::make_shared<o3d::geometry::RGBDImage>(ToOpen3D(frame.gray), ToOpen3D(frame.depth));
   }
   // Point clouds for ICP (depth-only frames).
   if (options.method == RegistrationMethod::kHybrid) return;
@@ -157,8 +158,8 @@ std::shared_ptr<o3d::geometry::PointCloud> InTargetView(const o3d::geometry::Poi
   std::vector<size_t> keep;
   const PinholeCamera& c = target.camera;
   for (size_t k = 0; k < source.points_.size(); ++k) {
-    const Eigen::Vector3d q = transform.topLeftCorner<3, 3>() * source.points_[k] +
-                              transform.topRightCorner<3, 1>();
+    const Eigen::Vector3d q =
+        transform.topLeftCorner<3, 3>() * source.points_[k] + transform.topRightCorner<3, 1>();
     if (q.z() <= 0.05) continue;
     const Eigen::Vector2d uv = c.Project(q);
     const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
@@ -180,13 +181,15 @@ bool RefineIcp(const std::vector<std::shared_ptr<o3d::geometry::PointCloud>>& sc
     // The finest level uses generalized ICP (plane-to-plane, noise in both clouds): it removes
     // most of the shrinking bias that point-to-plane ICP has on noisy depth.
     const bool gicp = level + 1 == sc.size();
-    const auto r = gicp ? o3d::pipelines::registration::RegistrationGeneralizedICP(
-        *source, *tc[level], voxels[level] * 1.5, *transform,
-        o3d::pipelines::registration::TransformationEstimationForGeneralizedICP(),
-        o3d::pipelines::registration::ICPConvergenceCriteria(1e-7, 1e-7, 30)) : o3d::pipelines::registration::RegistrationICP(
-        *source, *tc[level], voxels[level] * 1.5, *transform,
-        o3d::pipelines::registration::TransformationEstimationPointToPlane(),
-        o3d::pipelines::registration::ICPConvergenceCriteria(1e-7, 1e-7, 30));
+    const auto r =
+        gicp ? o3d::pipelines::registration::RegistrationGeneralizedICP(
+                   *source, *tc[level], voxels[level] * 1.5, *transform,
+                   o3d::pipelines::registration::TransformationEstimationForGeneralizedICP(),
+                   o3d::pipelines::registration::ICPConvergenceCriteria(1e-7, 1e-7, 30))
+             : o3d::pipelines::registration::RegistrationICP(
+                   *source, *tc[level], voxels[level] * 1.5, *transform,
+                   o3d::pipelines::registration::TransformationEstimationPointToPlane(),
+                   o3d::pipelines::registration::ICPConvergenceCriteria(1e-7, 1e-7, 30));
     if (!r.transformation_.allFinite() || r.fitness_ <= 0) return false;
     *transform = r.transformation_;
   }
@@ -210,8 +213,8 @@ RegistrationResult Register(const RegistrationFrame& source, const RegistrationF
     const o3d::pipelines::odometry::OdometryOption option(
         options.iterations, options.depth_diff_max, options.min_depth, options.max_depth);
     const auto [ok, odometry, info] = o3d::pipelines::odometry::ComputeRGBDOdometry(
-        *source.impl_->rgbd, *target.impl_->rgbd, ToOpen3D(source.frame().camera),
-        transform, o3d::pipelines::odometry::RGBDOdometryJacobianFromHybridTerm(), option);
+        *source.impl_->rgbd, *target.impl_->rgbd, ToOpen3D(source.frame().camera), transform,
+        o3d::pipelines::odometry::RGBDOdometryJacobianFromHybridTerm(), option);
     if (!ok || !odometry.allFinite()) return result;
     transform = odometry;
   } else {

@@ -29,7 +29,7 @@ struct RegistrationOptions {
   RegistrationMethod method = RegistrationMethod::kHybrid;
   double min_depth = 0.1;
   double max_depth = 3.0;
-  double depth_diff_max = 0.07;  // metres: correspondence gate of the odometry
+  double depth_diff_max = 0.07;               // metres: correspondence gate of the odometry
   std::vector<int> iterations = {20, 10, 5};  // per pyramid level, coarse to fine
   double icp_voxel = 0.02;                    // metres, finest ICP level
   double inlier_distance = 0.02;              // metres, for the depth check

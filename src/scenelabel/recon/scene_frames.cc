@@ -41,29 +41,34 @@ SceneFrames::SceneFrames(const fs::path& scene, const FrameLoadOptions& options)
   if (!fs::is_directory(scene))
     throw InputError(scene.string(), "", "expected a scene folder (run `scenelabel import`)");
   if (!fs::exists(layout_.Intrinsics()))
-    throw InputError(layout_.Intrinsics().string(), "", "file not found: the scene has no intrinsics");
+    throw InputError(layout_.Intrinsics().string(), "",
+                     "file not found: the scene has no intrinsics");
   intrinsics_ = ReadCameraIntrinsics(layout_.Intrinsics());
   if (!fs::exists(layout_.FramesCsv()))
-    throw InputError(layout_.FramesCsv().string(), "", "file not found: the scene has no frames.csv");
+    throw InputError(layout_.FramesCsv().string(), "",
+                     "file not found: the scene has no frames.csv");
   records_ = ReadFramesCsv(layout_.FramesCsv());
-  if (records_.empty()) throw InputError(layout_.FramesCsv().string(), "", "expected at least one frame");
+  if (records_.empty())
+    throw InputError(layout_.FramesCsv().string(), "", "expected at least one frame");
   if (fs::exists(layout_.CaptureInfo())) info_ = ReadCaptureInfo(layout_.CaptureInfo());
   if (!fs::is_directory(layout_.DepthDir()))
-    throw InputError(layout_.DepthDir().string(), "", "expected a depth/ folder: integrate needs depth");
+    throw InputError(layout_.DepthDir().string(), "",
+                     "expected a depth/ folder: integrate needs depth");
   for (const auto& r : records_) stems_.push_back(FrameStem(r.frame));
   CheckFolderMatchesFrames(layout_.DepthDir(), ".png", records_, layout_.FramesCsv());
   has_color_ = fs::is_directory(layout_.ColorDir()) && info_.has_color;
-  if (has_color_) CheckFolderMatchesFrames(layout_.ColorDir(), ".jpg", records_, layout_.FramesCsv());
+  if (has_color_)
+    CheckFolderMatchesFrames(layout_.ColorDir(), ".jpg", records_, layout_.FramesCsv());
   has_confidence_ = options_.confidence_threshold > 0 && fs::is_directory(layout_.ConfidenceDir());
   depth_camera_ = intrinsics_.DepthCamera();
   // Probe the first depth image's size against the intrinsics.
   const cv::Size depth_size = ReadImageSize(layout_.DepthPath(stems_.front()));
   if (depth_size.width != depth_camera_.width || depth_size.height != depth_camera_.height) {
-    throw InputError(layout_.DepthPath(stems_.front()).string(), "",
-                     "expected a " + std::to_string(depth_camera_.width) + "x" +
-                         std::to_string(depth_camera_.height) +
-                         " depth image (camera_intrinsics.json), got " +
-                         std::to_string(depth_size.width) + "x" + std::to_string(depth_size.height));
+    throw InputError(
+        layout_.DepthPath(stems_.front()).string(), "",
+        "expected a " + std::to_string(depth_camera_.width) + "x" +
+            std::to_string(depth_camera_.height) + " depth image (camera_intrinsics.json), got " +
+            std::to_string(depth_size.width) + "x" + std::to_string(depth_size.height));
   }
   int w = depth_camera_.width, h = depth_camera_.height;
   while (w > options_.max_working_width && w % 2 == 0 && h % 2 == 0) {
@@ -96,7 +101,8 @@ cv::Mat SceneFrames::LoadDepth(int i) const {
       depth.setTo(0.0f, conf < options_.confidence_threshold);
     }
   }
-  const float lo = static_cast<float>(options_.min_depth), hi = static_cast<float>(options_.max_depth);
+  const float lo = static_cast<float>(options_.min_depth),
+              hi = static_cast<float>(options_.max_depth);
   for (int row = 0; row < depth.rows; ++row) {
     float* d = depth.ptr<float>(row);
     for (int col = 0; col < depth.cols; ++col)

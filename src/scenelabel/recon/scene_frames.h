@@ -19,8 +19,8 @@ struct FrameLoadOptions {
   int confidence_threshold = 2;  // zero depth where confidence < this (when confidence/ exists)
   double min_depth = 0.1;
   double max_depth = 3.0;
-  bool filter_edges = true;      // drop depth pixels on depth discontinuities (flying pixels)
-  int max_working_width = 320;   // registration runs at depth size, halved until this wide
+  bool filter_edges = true;     // drop depth pixels on depth discontinuities (flying pixels)
+  int max_working_width = 320;  // registration runs at depth size, halved until this wide
 };
 
 class SceneFrames {

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "scenelabel/io/poses.h"
+#include "scenelabel/io/scene_layout.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/text.h"
 
@@ -51,16 +52,16 @@ double Rmse(const std::vector<double>& v) {
 
 Trajectory ReadTrajectory(const fs::path& path) {
   if (fs::is_directory(path)) {
-    const fs::path log = path / "scene" / "trajectory.log";
+    const SceneLayout layout(path);
+    const fs::path log = layout.TrajectoryLog();
     if (!fs::exists(log))
       throw InputError(log.string(), "", "file not found (run `scenelabel integrate` first)");
-    return FromLog(log, path / "frames.csv");
+    return FromLog(log, layout.FramesCsv());
   }
   if (!fs::exists(path)) throw InputError(path.string(), "", "file not found");
   const std::string ext = path.extension().string();
   if (ext == ".log") {
-    const fs::path scene_root = path.parent_path().parent_path();
-    return FromLog(path, scene_root / "frames.csv");
+    return FromLog(path, SceneLayout(path.parent_path().parent_path()).FramesCsv());
   }
   if (ext == ".csv") return FromRecords(ReadFramesCsv(path), path.string());
   Trajectory t;
@@ -77,8 +78,9 @@ Trajectory ReadTrajectory(const fs::path& path) {
 TrajectoryMetrics EvaluateTrajectory(const Trajectory& estimated, const Trajectory& truth,
                                      const TrajectoryEvalOptions& options) {
   auto all = [](const Trajectory& t, auto field) {
-    return !t.poses.empty() &&
-           std::all_of(t.poses.begin(), t.poses.end(), [&](const TimedPose& p) { return (p.*field).has_value(); });
+    return !t.poses.empty() && std::all_of(t.poses.begin(), t.poses.end(), [&](const TimedPose& p) {
+      return (p.*field).has_value();
+    });
   };
   std::vector<std::pair<const TimedPose*, const TimedPose*>> pairs;  // (estimated, truth)
   TrajectoryMetrics m;
@@ -155,8 +157,10 @@ TrajectoryMetrics EvaluateTrajectory(const Trajectory& estimated, const Trajecto
   for (int i = 1; i < n; ++i) along[i] = along[i - 1] + (gt.col(i) - gt.col(i - 1)).norm();
   m.path_length_m = along.back();
   auto relative_error = [&](int i, int j, double* trans, double* rot) {
-    const Rigid3d d_gt = pairs[i].second->world_from_camera.Inverse() * pairs[j].second->world_from_camera;
-    const Rigid3d d_est = pairs[i].first->world_from_camera.Inverse() * pairs[j].first->world_from_camera;
+    const Rigid3d d_gt =
+        pairs[i].second->world_from_camera.Inverse() * pairs[j].second->world_from_camera;
+    const Rigid3d d_est =
+        pairs[i].first->world_from_camera.Inverse() * pairs[j].first->world_from_camera;
     const Rigid3d e = d_gt.Inverse() * d_est;
     *trans = e.translation.norm();
     *rot = RotationAngle(e.rotation, Eigen::Quaterniond::Identity()) * 180.0 / M_PI;

@@ -35,14 +35,14 @@ struct TrajectoryEvalOptions {
 
 struct TrajectoryMetrics {
   int matched = 0;
-  std::string association;    // "frame", "timestamp" or "index"
-  double ate_rmse_m = 0;      // in the given frames
+  std::string association;  // "frame", "timestamp" or "index"
+  double ate_rmse_m = 0;    // in the given frames
   double ate_mean_m = 0;
   double ate_max_m = 0;
-  double ate_rigid_rmse_m = 0;    // after the best rigid fit of estimated onto truth
-  double ate_sim_rmse_m = 0;      // after the best similarity fit
+  double ate_rigid_rmse_m = 0;  // after the best rigid fit of estimated onto truth
+  double ate_sim_rmse_m = 0;    // after the best similarity fit
   double sim_scale = 1;
-  double path_length_m = 0;       // of the matched ground truth
+  double path_length_m = 0;  // of the matched ground truth
   // RPE: RMSE over segments of the relative error divided by the segment's length or duration;
   // absent when no segment is long enough.
   std::optional<double> rpe_trans_per_m, rpe_rot_deg_per_m;

@@ -50,7 +50,8 @@ size_t TsdfVolume::MemoryBytes() const {
 
 std::pair<float, float> TsdfVolume::Sample(const Eigen::Vector3d& point) const {
   const Eigen::Vector3d g = point / options_.voxel_size;
-  const Eigen::Vector3i v(static_cast<int>(std::lround(g.x())), static_cast<int>(std::lround(g.y())),
+  const Eigen::Vector3i v(static_cast<int>(std::lround(g.x())),
+                          static_cast<int>(std::lround(g.y())),
                           static_cast<int>(std::lround(g.z())));
   const Eigen::Vector3i b(static_cast<int>(std::floor(v.x() / double(kBlockSize))),
                           static_cast<int>(std::floor(v.y() / double(kBlockSize))),
@@ -115,9 +116,8 @@ void TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCamera& depth_ca
     }
   });
   std::vector<uint64_t> keys;
-  local_keys.combine_each([&](const std::vector<uint64_t>& k) {
-    keys.insert(keys.end(), k.begin(), k.end());
-  });
+  local_keys.combine_each(
+      [&](const std::vector<uint64_t>& k) { keys.insert(keys.end(), k.begin(), k.end()); });
   std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   auto unpack = [](uint64_t key) {
@@ -157,7 +157,7 @@ void TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCamera& depth_ca
       for (int z = 0; z < kBlockSize; ++z) {
         for (int y = 0; y < kBlockSize; ++y) {
           Eigen::Vector3d p = base + step_z * z + step_y * y;
-          Voxel* v = &block.voxels[(z * kBlockSize + y) * kBlockSize];
+          Voxel* v = &block.voxels[static_cast<size_t>(z * kBlockSize + y) * kBlockSize];
           for (int x = 0; x < kBlockSize; ++x, p += step_x, ++v) {
             if (p.z() <= 1e-6) continue;
             const double inv_z = 1.0 / p.z();
@@ -180,7 +180,8 @@ void TsdfVolume::Integrate(const cv::Mat& depth_m, const PinholeCamera& depth_ca
               const int crow =
                   static_cast<int>(std::lround(color_camera.fy * p.y() * inv_z + color_camera.cy));
               if (ccol >= 0 && crow >= 0 && ccol < color_bgr.cols && crow < color_bgr.rows) {
-                const uint8_t* bgr = color_bgr.ptr<uint8_t>(crow) + 3 * ccol;
+                const uint8_t* bgr =
+                    color_bgr.ptr<uint8_t>(crow) + 3 * static_cast<ptrdiff_t>(ccol);
                 const int cw = v->color_weight;
                 auto blend = [cw](uint8_t old_value, uint8_t new_value) {
                   return static_cast<uint8_t>((old_value * cw + new_value + (cw + 1) / 2) /
@@ -203,7 +204,7 @@ namespace {
 
 // Voxels of a block and its +x/+y/+z neighbours, addressed by local coordinates in [0, 8].
 struct Neighbourhood {
-  const TsdfVolume::Block* blocks[8] = {};  // index dx + 2 dy + 4 dz
+  const TsdfVolume::Block* blocks[8] = {};              // index dx + 2 dy + 4 dz
   int32_t index[8] = {-1, -1, -1, -1, -1, -1, -1, -1};  // their positions in the block list
 
   const TsdfVolume::Voxel* At(int x, int y, int z) const {
@@ -224,7 +225,8 @@ Mesh TsdfVolume::ExtractMesh(float min_weight) const {
   std::vector<Neighbourhood> hoods(num);
   tbb::parallel_for(size_t{0}, num, [&](size_t i) {
     for (int k = 0; k < 8; ++k) {
-      const auto it = index_.find(Key(blocks_[i]->coord + Eigen::Vector3i(k & 1, (k >> 1) & 1, k >> 2)));
+      const auto it =
+          index_.find(Key(blocks_[i]->coord + Eigen::Vector3i(k & 1, (k >> 1) & 1, k >> 2)));
       if (it == index_.end()) continue;
       hoods[i].index[k] = it->second;
       hoods[i].blocks[k] = blocks_[it->second].get();
@@ -250,7 +252,8 @@ Mesh TsdfVolume::ExtractMesh(float min_weight) const {
           for (int axis = 0; axis < 3; ++axis) {
             const Voxel* w = h.At(x + (axis == 0), y + (axis == 1), z + (axis == 2));
             if (!observed(w) || (v->tsdf < 0) == (w->tsdf < 0)) continue;
-            if (out.edge_vertex.empty()) out.edge_vertex.assign(kBlockVoxels * 3, -1);
+            if (out.edge_vertex.empty())
+              out.edge_vertex.assign(static_cast<size_t>(kBlockVoxels) * 3, -1);
             const float s = v->tsdf / (v->tsdf - w->tsdf);
             Eigen::Vector3f p = (origin + Eigen::Vector3i(x, y, z)).cast<float>();
             p[axis] += s;

@@ -170,8 +170,10 @@ void RasterImage::Reset(int w, int h) {
 
 void RasterImage::Clear(const PixelWindow& window) {
   for (int row = window.row0; row < window.row1; ++row) {
-    std::fill_n(inv_depth.begin() + static_cast<long>(Index(row, window.col0)), window.col1 - window.col0, 0.0f);
-    std::fill_n(triangle.begin() + static_cast<long>(Index(row, window.col0)), window.col1 - window.col0, -1);
+    std::fill_n(inv_depth.begin() + static_cast<long>(Index(row, window.col0)),
+                window.col1 - window.col0, 0.0f);
+    std::fill_n(triangle.begin() + static_cast<long>(Index(row, window.col0)),
+                window.col1 - window.col0, -1);
   }
 }
 
@@ -266,7 +268,8 @@ void Rasterizer::Render(const PinholeCamera& camera, const Rigid3d& world_from_c
     Eigen::Vector3f corners[8];
     bool all_behind = true;
     for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3f w(c & 1 ? chunk.hi.x() : chunk.lo.x(), c & 2 ? chunk.hi.y() : chunk.lo.y(),
+      const Eigen::Vector3f w(c & 1 ? chunk.hi.x() : chunk.lo.x(),
+                              c & 2 ? chunk.hi.y() : chunk.lo.y(),
                               c & 4 ? chunk.hi.z() : chunk.lo.z());
       corners[c] = R * w + T;
       all_behind = all_behind && corners[c].z() < kNearPlane;

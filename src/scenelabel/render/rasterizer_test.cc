@@ -63,7 +63,8 @@ TEST(Rasterizer, AgreesWithRayCasting) {
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   for (int k = 0; k < 20; ++k) {
     Mesh g = Grid(6, 0.1f + 0.1f * std::abs(u(rng)), 0.0f, 0.03f, 10 + k);
-    const Eigen::Quaternionf q(Eigen::AngleAxisf(3 * u(rng), Eigen::Vector3f(u(rng), u(rng), 1).normalized()));
+    const Eigen::Quaternionf q(
+        Eigen::AngleAxisf(3 * u(rng), Eigen::Vector3f(u(rng), u(rng), 1).normalized()));
     const Eigen::Vector3f t(u(rng), u(rng), 2.0f + 0.8f * u(rng));
     for (auto& v : g.vertices) v = q * v + t;
     scene.Append(g);
@@ -74,7 +75,8 @@ TEST(Rasterizer, AgreesWithRayCasting) {
   caster.Commit();
   const PinholeCamera camera = Camera(160, 120, 110);
   for (int view = 0; view < 4; ++view) {
-    const Rigid3d pose(Eigen::Quaterniond(Eigen::AngleAxisd(0.2 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())),
+    const Rigid3d pose(Eigen::Quaterniond(Eigen::AngleAxisd(
+                           0.2 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())),
                        Eigen::Vector3d(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng)));
     RasterImage image;
     image.Reset(camera.width, camera.height);

@@ -28,7 +28,8 @@ ScenePicker::ScenePicker(Mesh mesh) : impl_(std::make_unique<Impl>()), mesh_(std
   vertex_triangles_.resize(vertex_offsets_.back());
   std::vector<int> fill(vertex_offsets_.begin(), vertex_offsets_.end() - 1);
   for (size_t t = 0; t < mesh_.triangles.size(); ++t)
-    for (int c = 0; c < 3; ++c) vertex_triangles_[fill[mesh_.triangles[t][c]]++] = static_cast<int>(t);
+    for (int c = 0; c < 3; ++c)
+      vertex_triangles_[fill[mesh_.triangles[t][c]]++] = static_cast<int>(t);
 }
 
 ScenePicker::~ScenePicker() = default;
@@ -43,7 +44,8 @@ std::optional<SurfaceHit> ScenePicker::Pick(const ViewRay& ray) const {
   out.point = ray.origin + ray.direction * hit.t;
   const Eigen::Vector3i& t = mesh_.triangles[hit.triangle];
   const Eigen::Vector3d a = mesh_.vertices[t.x()].cast<double>();
-  Eigen::Vector3d n = (mesh_.vertices[t.y()].cast<double>() - a).cross(mesh_.vertices[t.z()].cast<double>() - a);
+  Eigen::Vector3d n =
+      (mesh_.vertices[t.y()].cast<double>() - a).cross(mesh_.vertices[t.z()].cast<double>() - a);
   if (n.norm() < 1e-15) n = -ray.direction;
   n.normalize();
   if (n.dot(ray.direction) > 0) n = -n;
@@ -78,8 +80,9 @@ Eigen::Quaterniond UprightRotation(const Eigen::Vector3d& up, const Eigen::Vecto
 
 }  // namespace
 
-OrientedBox PlaceBoxOnSurface(const SurfaceHit& hit, const Eigen::Vector3d& up, bool gravity_aligned,
-                              const Eigen::Vector3d& size, const Eigen::Vector3d& view_direction) {
+OrientedBox PlaceBoxOnSurface(const SurfaceHit& hit, const Eigen::Vector3d& up,
+                              bool gravity_aligned, const Eigen::Vector3d& size,
+                              const Eigen::Vector3d& view_direction) {
   const Eigen::Vector3d box_up = gravity_aligned ? up.normalized() : hit.normal;
   // Box +z towards the viewer: with x = up x towards, z = x cross up points back at them.
   const Eigen::Vector3d towards_viewer = -view_direction;
@@ -94,7 +97,8 @@ OrientedBox PlaceBoxOnSurface(const SurfaceHit& hit, const Eigen::Vector3d& up, 
 std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit& hit,
                                      const Eigen::Vector3d& up_in, const FitOptions& o) {
   const Mesh& mesh = picker.mesh();
-  if (hit.triangle < 0 || hit.triangle >= static_cast<int>(mesh.triangles.size())) return std::nullopt;
+  if (hit.triangle < 0 || hit.triangle >= static_cast<int>(mesh.triangles.size()))
+    return std::nullopt;
   const Eigen::Vector3d up = up_in.normalized();
   const double hit_h = up.dot(hit.point);
   auto horizontal = [&](const Eigen::Vector3d& p) {
@@ -163,12 +167,13 @@ std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit
   // mesh edges: thin parts of a fused object, like stool legs, often come apart from the rest).
   const double cell = o.max_edge_m;
   auto cell_of = [&](const Eigen::Vector3f& p) {
-    return Eigen::Vector3i(static_cast<int>(std::floor(p.x() / cell)), static_cast<int>(std::floor(p.y() / cell)),
+    return Eigen::Vector3i(static_cast<int>(std::floor(p.x() / cell)),
+                           static_cast<int>(std::floor(p.y() / cell)),
                            static_cast<int>(std::floor(p.z() / cell)));
   };
   auto key = [](const Eigen::Vector3i& c) {
-    return (static_cast<int64_t>(c.x() & 0x1fffff) << 42) | (static_cast<int64_t>(c.y() & 0x1fffff) << 21) |
-           static_cast<int64_t>(c.z() & 0x1fffff);
+    return (static_cast<int64_t>(c.x() & 0x1fffff) << 42) |
+           (static_cast<int64_t>(c.y() & 0x1fffff) << 21) | static_cast<int64_t>(c.z() & 0x1fffff);
   };
   auto is_support_vertex = [&](int v) {
     if (!result.found_support) return false;
@@ -194,48 +199,49 @@ std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit
   const float max_d2 = static_cast<float>(cell * cell);
   const Eigen::Vector3d gx0 = up.unitOrthogonal(), gz0 = gx0.cross(up);
   for (int pass = 0; pass < 4; ++pass) {
-  while (!queue.empty()) {
-    const int v = queue.back();
-    queue.pop_back();
-    region.push_back(v);
-    const Eigen::Vector3i c = cell_of(mesh.vertices[v]);
-    for (int dx = -1; dx <= 1; ++dx) {
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dz = -1; dz <= 1; ++dz) {
-          const auto it = grid.find(key(c + Eigen::Vector3i(dx, dy, dz)));
-          if (it == grid.end()) continue;
-          for (int n : it->second) {
-            if (taken[n] || (mesh.vertices[n] - mesh.vertices[v]).squaredNorm() > max_d2) continue;
-            taken[n] = 1;
-            if (!is_support_vertex(n)) queue.push_back(n);
+    while (!queue.empty()) {
+      const int v = queue.back();
+      queue.pop_back();
+      region.push_back(v);
+      const Eigen::Vector3i c = cell_of(mesh.vertices[v]);
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dz = -1; dz <= 1; ++dz) {
+            const auto it = grid.find(key(c + Eigen::Vector3i(dx, dy, dz)));
+            if (it == grid.end()) continue;
+            for (int n : it->second) {
+              if (taken[n] || (mesh.vertices[n] - mesh.vertices[v]).squaredNorm() > max_d2)
+                continue;
+              taken[n] = 1;
+              if (!is_support_vertex(n)) queue.push_back(n);
+            }
           }
         }
       }
     }
-  }
-  // Parts of the object stacked over what was found but not touching it (a stool's seat over a
-  // leg whose top the cameras never saw): seed from vertices above or below the footprint.
-  if (region.size() < 3) break;
-  std::vector<cv::Point2f> footprint;
-  for (int v : region) {
-    const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
-    footprint.emplace_back(static_cast<float>(gx0.dot(p)), static_cast<float>(gz0.dot(p)));
-  }
-  const cv::RotatedRect r = cv::minAreaRect(footprint);
-  const double ca = std::cos(r.angle * M_PI / 180), sa = std::sin(r.angle * M_PI / 180);
-  const double half_w = r.size.width / 2 + 0.02, half_h = r.size.height / 2 + 0.02;
-  for (const auto& [k, verts] : grid) {
-    for (int n : verts) {
-      if (taken[n] || is_support_vertex(n)) continue;
-      const Eigen::Vector3d p = mesh.vertices[n].cast<double>();
-      const double u = gx0.dot(p) - r.center.x, w = gz0.dot(p) - r.center.y;
-      if (std::abs(ca * u + sa * w) <= half_w && std::abs(-sa * u + ca * w) <= half_h) {
-        taken[n] = 1;
-        queue.push_back(n);
+    // Parts of the object stacked over what was found but not touching it (a stool's seat over a
+    // leg whose top the cameras never saw): seed from vertices above or below the footprint.
+    if (region.size() < 3) break;
+    std::vector<cv::Point2f> footprint;
+    for (int v : region) {
+      const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
+      footprint.emplace_back(static_cast<float>(gx0.dot(p)), static_cast<float>(gz0.dot(p)));
+    }
+    const cv::RotatedRect r = cv::minAreaRect(footprint);
+    const double ca = std::cos(r.angle * M_PI / 180), sa = std::sin(r.angle * M_PI / 180);
+    const double half_w = r.size.width / 2 + 0.02, half_h = r.size.height / 2 + 0.02;
+    for (const auto& [k, verts] : grid) {
+      for (int n : verts) {
+        if (taken[n] || is_support_vertex(n)) continue;
+        const Eigen::Vector3d p = mesh.vertices[n].cast<double>();
+        const double u = gx0.dot(p) - r.center.x, w = gz0.dot(p) - r.center.y;
+        if (std::abs(ca * u + sa * w) <= half_w && std::abs(-sa * u + ca * w) <= half_h) {
+          taken[n] = 1;
+          queue.push_back(n);
+        }
       }
     }
-  }
-  if (queue.empty()) break;
+    if (queue.empty()) break;
   }
 
   // 3. The tight upright box: min-area rectangle in the ground plane, height from the support.
@@ -267,16 +273,19 @@ std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit
     // beyond it (a real base, as under a lamp), not just the bend into the support.
     const cv::RotatedRect high = cv::minAreaRect(ground);
     const float grow = 2 * static_cast<float>(o.footprint_clearance_m);
-    const float all_long = std::max(rect.size.width, rect.size.height), all_short = std::min(rect.size.width, rect.size.height);
-    const float high_long = std::max(high.size.width, high.size.height), high_short = std::min(high.size.width, high.size.height);
+    const float all_long = std::max(rect.size.width, rect.size.height),
+                all_short = std::min(rect.size.width, rect.size.height);
+    const float high_long = std::max(high.size.width, high.size.height),
+                high_short = std::min(high.size.width, high.size.height);
     if (all_long - high_long < grow && all_short - high_short < grow) rect = high;
   }
   const double angle = rect.angle * M_PI / 180.0;
   const Eigen::Vector3d axis_x = std::cos(angle) * gx + std::sin(angle) * gz;
   const double bottom = result.found_support ? std::min(result.support_height, h_max) : h_min;
   result.box.rotation = UprightRotation(up, axis_x);
-  result.box.dimensions = Eigen::Vector3d(std::max(0.005f, rect.size.width), std::max(0.005, h_max - bottom),
-                                          std::max(0.005f, rect.size.height));
+  result.box.dimensions =
+      Eigen::Vector3d(std::max(0.005f, rect.size.width), std::max(0.005, h_max - bottom),
+                      std::max(0.005f, rect.size.height));
   result.box.center = rect.center.x * gx + rect.center.y * gz + up * ((bottom + h_max) / 2);
   result.vertices = region.size();
   return result;
@@ -292,7 +301,8 @@ double BoxIou3d(const OrientedBox& a, const OrientedBox& b) {
   for (int i = 0; i < kSteps; ++i) {
     for (int j = 0; j < kSteps; ++j) {
       for (int k = 0; k < kSteps; ++k) {
-        const Eigen::Vector3d p = bounds.min() + step.cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5));
+        const Eigen::Vector3d p =
+            bounds.min() + step.cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5));
         const bool x = a.Contains(p), y = b.Contains(p);
         in_a += x;
         in_b += y;

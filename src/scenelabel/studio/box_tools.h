@@ -43,22 +43,23 @@ class ScenePicker {
 // A box of `size` (box-frame extents) standing on the hit surface: its bottom face touches the
 // hit point. Up is `up` when the scene is gravity-aligned, else the surface normal; the box faces
 // the viewer (its +z axis turned towards -view_direction).
-OrientedBox PlaceBoxOnSurface(const SurfaceHit& hit, const Eigen::Vector3d& up, bool gravity_aligned,
-                              const Eigen::Vector3d& size, const Eigen::Vector3d& view_direction);
+OrientedBox PlaceBoxOnSurface(const SurfaceHit& hit, const Eigen::Vector3d& up,
+                              bool gravity_aligned, const Eigen::Vector3d& size,
+                              const Eigen::Vector3d& view_direction);
 
 struct FitOptions {
-  double radius_m = 0.7;            // horizontal reach of the region growing from the hit
+  double radius_m = 0.7;  // horizontal reach of the region growing from the hit
   double support_tolerance_m = 0.015;
   double support_normal_deg = 30.0;
-  double max_edge_m = 0.045;        // larger gaps between surface points are not crossed
+  double max_edge_m = 0.045;            // larger gaps between surface points are not crossed
   double footprint_clearance_m = 0.03;  // the footprint ignores points this close to the support
 };
 
 struct FitResult {
   OrientedBox box;
-  size_t vertices = 0;            // in the segmented object
-  bool found_support = false;     // a supporting plane was found below the hit
-  double support_height = 0.0;    // along up
+  size_t vertices = 0;          // in the segmented object
+  bool found_support = false;   // a supporting plane was found below the hit
+  double support_height = 0.0;  // along up
 };
 
 // Segments the object under the hit: region growing over the mesh from the hit triangle, not

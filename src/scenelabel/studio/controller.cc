@@ -8,17 +8,24 @@ namespace scenelabel {
 
 const char* ToolName(Tool tool) {
   switch (tool) {
-    case Tool::kSelect: return "select (V)";
-    case Tool::kBox: return "box (B)";
-    case Tool::kKeypoint: return "keypoint (K)";
-    case Tool::kRectangle: return "rectangle (R)";
+    case Tool::kSelect:
+      return "select (V)";
+    case Tool::kBox:
+      return "box (B)";
+    case Tool::kKeypoint:
+      return "keypoint (K)";
+    case Tool::kRectangle:
+      return "rectangle (R)";
   }
   return "?";
 }
 
 StudioController::StudioController(AnnotationDocument* document, const ScenePicker* picker,
                                    const Eigen::Vector3d& up, bool gravity_aligned)
-    : document_(document), picker_(picker), up_(up.normalized()), gravity_aligned_(gravity_aligned) {}
+    : document_(document),
+      picker_(picker),
+      up_(up.normalized()),
+      gravity_aligned_(gravity_aligned) {}
 
 void StudioController::SetTool(Tool tool) {
   tool_ = tool;
@@ -46,7 +53,8 @@ std::string StudioController::SelectAt(const ViewRay& ray) {
   }
   document_->Select(best);
   if (best.kind == ItemKind::kNone) return "nothing selected";
-  return std::string(best.kind == ItemKind::kBox ? "box " : "keypoint ") + std::to_string(best.index) + " selected";
+  return std::string(best.kind == ItemKind::kBox ? "box " : "keypoint ") +
+         std::to_string(best.index) + " selected";
 }
 
 std::string StudioController::Click(const ViewRay& ray, bool shift) {
@@ -66,7 +74,8 @@ std::string StudioController::Click(const ViewRay& ray, bool shift) {
         box.box = fit->box;
         what = "add fitted box";
       } else {
-        box.box = PlaceBoxOnSurface(*hit, up_, gravity_aligned_, document_->ClassSize(class_id), ray.direction);
+        box.box = PlaceBoxOnSurface(*hit, up_, gravity_aligned_, document_->ClassSize(class_id),
+                                    ray.direction);
       }
       a.boxes.push_back(box);
       document_->Edit(what, a, {ItemKind::kBox, static_cast<int>(a.boxes.size()) - 1});
@@ -77,7 +86,8 @@ std::string StudioController::Click(const ViewRay& ray, bool shift) {
       k.class_id = class_id;
       k.position = hit->point;
       a.keypoints.push_back(k);
-      document_->Edit("add keypoint", a, {ItemKind::kKeypoint, static_cast<int>(a.keypoints.size()) - 1});
+      document_->Edit("add keypoint", a,
+                      {ItemKind::kKeypoint, static_cast<int>(a.keypoints.size()) - 1});
       return "add keypoint (" + document_->ClassName(class_id) + ")";
     }
     case Tool::kRectangle: {
@@ -117,7 +127,8 @@ std::string StudioController::Click(const ViewRay& ray, bool shift) {
       r.size = {width, height};
       r.center = p0 + x * (width / 2) + y * (height / 2);
       a.rectangles.push_back(r);
-      document_->Edit("add rectangle", a, {ItemKind::kRectangle, static_cast<int>(a.rectangles.size()) - 1});
+      document_->Edit("add rectangle", a,
+                      {ItemKind::kRectangle, static_cast<int>(a.rectangles.size()) - 1});
       return "add rectangle";
     }
     case Tool::kSelect:
@@ -150,10 +161,14 @@ std::string StudioController::FitSelected(const ViewRay& ray_to_box) {
 std::string StudioController::DeleteSelected() {
   const Selection s = document_->selection();
   Annotations a = document_->annotations();
-  if (s.kind == ItemKind::kBox) a.boxes.erase(a.boxes.begin() + s.index);
-  else if (s.kind == ItemKind::kKeypoint) a.keypoints.erase(a.keypoints.begin() + s.index);
-  else if (s.kind == ItemKind::kRectangle) a.rectangles.erase(a.rectangles.begin() + s.index);
-  else return "nothing selected";
+  if (s.kind == ItemKind::kBox)
+    a.boxes.erase(a.boxes.begin() + s.index);
+  else if (s.kind == ItemKind::kKeypoint)
+    a.keypoints.erase(a.keypoints.begin() + s.index);
+  else if (s.kind == ItemKind::kRectangle)
+    a.rectangles.erase(a.rectangles.begin() + s.index);
+  else
+    return "nothing selected";
   document_->Edit("delete", a, Selection());
   return "deleted";
 }
@@ -174,10 +189,14 @@ std::string StudioController::SetClassOfSelected(int class_id) {
   document_->SetCurrentClass(class_id);
   const Selection s = document_->selection();
   Annotations a = document_->annotations();
-  if (s.kind == ItemKind::kBox) a.boxes[s.index].class_id = class_id;
-  else if (s.kind == ItemKind::kKeypoint) a.keypoints[s.index].class_id = class_id;
-  else if (s.kind == ItemKind::kRectangle) a.rectangles[s.index].class_id = class_id;
-  else return "class " + document_->ClassName(class_id) + " for new items";
+  if (s.kind == ItemKind::kBox)
+    a.boxes[s.index].class_id = class_id;
+  else if (s.kind == ItemKind::kKeypoint)
+    a.keypoints[s.index].class_id = class_id;
+  else if (s.kind == ItemKind::kRectangle)
+    a.rectangles[s.index].class_id = class_id;
+  else
+    return "class " + document_->ClassName(class_id) + " for new items";
   document_->Edit("set class", a, s);
   return "class " + document_->ClassName(class_id);
 }
@@ -192,7 +211,8 @@ void StudioController::SetBox(int index, const OrientedBox& box, const std::stri
 namespace {
 
 // Where the ray meets the plane through `point` with normal `normal`.
-std::optional<Eigen::Vector3d> OnPlane(const ViewRay& ray, const Eigen::Vector3d& point, const Eigen::Vector3d& normal) {
+std::optional<Eigen::Vector3d> OnPlane(const ViewRay& ray, const Eigen::Vector3d& point,
+                                       const Eigen::Vector3d& normal) {
   const double d = ray.direction.dot(normal);
   if (std::abs(d) < 1e-6) return std::nullopt;
   const double t = (point - ray.origin).dot(normal) / d;
@@ -256,7 +276,8 @@ void StudioController::UpdateDrag(const ViewRay& ray) {
     b -= b.dot(up_) * up_;
     if (a.norm() < 1e-6 || b.norm() < 1e-6) return;
     const double angle = std::atan2(a.cross(b).dot(up_), a.dot(b));
-    drag_box_.rotation = (Eigen::Quaterniond(Eigen::AngleAxisd(angle, up_)) * drag_start_.rotation).normalized();
+    drag_box_.rotation =
+        (Eigen::Quaterniond(Eigen::AngleAxisd(angle, up_)) * drag_start_.rotation).normalized();
   }
 }
 
@@ -268,7 +289,9 @@ void StudioController::EndDrag() {
                        !drag_box_.dimensions.isApprox(drag_start_.dimensions) ||
                        drag_box_.rotation.angularDistance(drag_start_.rotation) > 1e-9;
   if (!changed) return;
-  const char* what = drag_mode_ == DragMode::kMove ? "move box" : drag_mode_ == DragMode::kRotate ? "rotate box" : "resize box";
+  const char* what = drag_mode_ == DragMode::kMove     ? "move box"
+                     : drag_mode_ == DragMode::kRotate ? "rotate box"
+                                                       : "resize box";
   SetBox(index, drag_box_, what);
 }
 

@@ -17,8 +17,8 @@ const char* ToolName(Tool tool);
 class StudioController {
  public:
   // `up`: the scene's up; `gravity_aligned`: boxes stand upright (phone captures).
-  StudioController(AnnotationDocument* document, const ScenePicker* picker, const Eigen::Vector3d& up,
-                   bool gravity_aligned);
+  StudioController(AnnotationDocument* document, const ScenePicker* picker,
+                   const Eigen::Vector3d& up, bool gravity_aligned);
 
   Tool tool() const { return tool_; }
   void SetTool(Tool tool);
@@ -61,8 +61,8 @@ class StudioController {
   DragMode drag_mode_ = DragMode::kMove;
   OrientedBox drag_start_, drag_box_;
   Eigen::Vector3d drag_grab_ = Eigen::Vector3d::Zero();
-  int drag_axis_ = 0;        // resize: the box axis of the grabbed face
-  double drag_sign_ = 1.0;   // and its side
+  int drag_axis_ = 0;       // resize: the box axis of the grabbed face
+  double drag_sign_ = 1.0;  // and its side
 };
 
 }  // namespace scenelabel

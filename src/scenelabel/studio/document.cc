@@ -20,7 +20,8 @@ AnnotationDocument::AnnotationDocument(const fs::path& scene)
 
 fs::path AnnotationDocument::AutosavePath() const { return scene_ / "annotations.autosave.json"; }
 
-void AnnotationDocument::Edit(const std::string& what, const Annotations& after, Selection selection) {
+void AnnotationDocument::Edit(const std::string& what, const Annotations& after,
+                              Selection selection) {
   undo_.push_back({what, annotations_, selection_, generation_});
   redo_.clear();
   annotations_ = after;
@@ -45,10 +46,11 @@ void AnnotationDocument::Undo() { Restore(&undo_, &redo_); }
 void AnnotationDocument::Redo() { Restore(&redo_, &undo_); }
 
 void AnnotationDocument::Select(Selection s) {
-  const int count = s.kind == ItemKind::kBox        ? static_cast<int>(annotations_.boxes.size())
-                    : s.kind == ItemKind::kKeypoint ? static_cast<int>(annotations_.keypoints.size())
-                    : s.kind == ItemKind::kRectangle ? static_cast<int>(annotations_.rectangles.size())
-                                                     : 0;
+  const int count =
+      s.kind == ItemKind::kBox         ? static_cast<int>(annotations_.boxes.size())
+      : s.kind == ItemKind::kKeypoint  ? static_cast<int>(annotations_.keypoints.size())
+      : s.kind == ItemKind::kRectangle ? static_cast<int>(annotations_.rectangles.size())
+                                       : 0;
   selection_ = (s.index >= 0 && s.index < count) ? s : Selection();
 }
 
@@ -59,7 +61,8 @@ void AnnotationDocument::Save() {
 }
 
 bool AnnotationDocument::MaybeAutosave(double now_s, double interval_s) {
-  if (!dirty() || generation_ == autosaved_generation_ || now_s - last_autosave_s_ < interval_s) return false;
+  if (!dirty() || generation_ == autosaved_generation_ || now_s - last_autosave_s_ < interval_s)
+    return false;
   WriteFileAtomic(AutosavePath(), AnnotationsToJson(annotations_).dump(2) + "\n");
   last_autosave_s_ = now_s;
   autosaved_generation_ = generation_;

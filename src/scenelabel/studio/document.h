@@ -44,6 +44,9 @@ class AnnotationDocument {
 
   // Unsaved changes since the last Save (or load).
   bool dirty() const { return generation_ != saved_generation_; }
+  // Changes whenever the annotations do (undo back to a state gives that state's generation
+  // again): what views that derive from the annotations compare to know they are stale.
+  long long generation() const { return generation_; }
   // Atomic save; the previous file is kept as annotations.json.bak; removes the autosave.
   void Save();
   // Writes the autosave file when there are unsaved changes and `interval_s` has passed since

@@ -1,7 +1,6 @@
 // The studio's logic without a window: document undo/redo and saving, the view camera's rays,
 // picking, box placement and one-click fitting on a synthetic scene, and the tools.
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <cmath>
@@ -14,6 +13,7 @@
 #include "scenelabel/studio/box_tools.h"
 #include "scenelabel/studio/controller.h"
 #include "scenelabel/studio/document.h"
+#include "scenelabel/studio/studio_input.h"
 #include "scenelabel/studio/view_camera.h"
 #include "scenelabel/synth/synth_scene.h"
 #include "scenelabel/util/fs.h"
@@ -81,7 +81,8 @@ Mesh WorldMesh(std::vector<OrientedBox>* boxes) {
       caster.Render(cam, pose, &hits);
       cv::Mat depth(cam.height, cam.width, CV_32FC1);
       for (int row = 0; row < cam.height; ++row)
-        for (int col = 0; col < cam.width; ++col) depth.at<float>(row, col) = hits.depth[hits.Index(row, col)];
+        for (int col = 0; col < cam.width; ++col)
+          depth.at<float>(row, col) = hits.depth[hits.Index(row, col)];
       volume.Integrate(depth, cam, cv::Mat(), PinholeCamera(), pose);
     }
     fused = volume.ExtractMesh(2.0f);
@@ -326,13 +327,15 @@ TEST(Controller, DragMovesTurnsAndResizesTheSelectedBox) {
   ASSERT_TRUE(c.BeginDrag(ray_at({0, 0.2, 0}), StudioController::DragMode::kMove));
   c.UpdateDrag(ray_at({0.3, 0.2, 0}));
   EXPECT_LT((c.dragged_box().center - Eigen::Vector3d(0.3, 0.1, 0)).norm(), 1e-6);
-  EXPECT_LT((doc.annotations().boxes[0].box.center - Eigen::Vector3d(0, 0.1, 0)).norm(), 1e-12);  // preview only
+  EXPECT_LT((doc.annotations().boxes[0].box.center - Eigen::Vector3d(0, 0.1, 0)).norm(),
+            1e-12);  // preview only
   c.EndDrag();
   EXPECT_LT((doc.annotations().boxes[0].box.center - Eigen::Vector3d(0.3, 0.1, 0)).norm(), 1e-6);
   EXPECT_EQ(doc.UndoName(), "move box");
   // Rotate: grab a top corner region and swing it a quarter turn about the centre.
   const Eigen::Vector3d centre(0.3, 0.2, 0);
-  ASSERT_TRUE(c.BeginDrag(ray_at(centre + Eigen::Vector3d(0.15, 0, 0)), StudioController::DragMode::kRotate));
+  ASSERT_TRUE(c.BeginDrag(ray_at(centre + Eigen::Vector3d(0.15, 0, 0)),
+                          StudioController::DragMode::kRotate));
   c.UpdateDrag(ray_at(centre + Eigen::Vector3d(0, 0, -0.15)));
   c.EndDrag();
   const Eigen::Vector3d x_axis = doc.annotations().boxes[0].box.rotation * Eigen::Vector3d::UnitX();
@@ -340,7 +343,8 @@ TEST(Controller, DragMovesTurnsAndResizesTheSelectedBox) {
   // Resize: grab the side face facing the camera (+z) and pull it 0.1 m out.
   doc.Undo();
   const double half = 0.2;
-  ASSERT_TRUE(c.BeginDrag(ray_at(Eigen::Vector3d(0.3, 0.1, half)), StudioController::DragMode::kResize));
+  ASSERT_TRUE(
+      c.BeginDrag(ray_at(Eigen::Vector3d(0.3, 0.1, half)), StudioController::DragMode::kResize));
   c.UpdateDrag(ray_at(Eigen::Vector3d(0.3, 0.1, half + 0.1)));
   c.EndDrag();
   const OrientedBox& r = doc.annotations().boxes[0].box;
@@ -348,6 +352,151 @@ TEST(Controller, DragMovesTurnsAndResizesTheSelectedBox) {
   EXPECT_NEAR(r.center.z() - r.dimensions.z() / 2, -0.2, 1e-6);  // the far face stayed
   // Missing the box starts no drag.
   EXPECT_FALSE(c.BeginDrag(ray_at({2, 0, 2}), StudioController::DragMode::kMove));
+}
+
+// The window only translates GLFW events; this is every key and gesture of the README's table.
+TEST(StudioInput, KeysAndGesturesDoWhatTheReadmeSays) {
+  TempScene scene;
+  std::vector<OrientedBox> truth;
+  const Mesh mesh = WorldMesh(&truth);
+  ScenePicker picker(mesh);
+  AnnotationDocument doc(scene.dir);
+  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+  ViewCamera camera;
+  camera.width = 640;
+  camera.height = 400;
+  Eigen::AlignedBox3d bounds;
+  for (const Eigen::Vector3f& v : mesh.vertices) bounds.extend(v.cast<double>());
+  camera.FitTo(bounds);
+  ViewToggles toggles;
+  StudioInput input(&camera, &c, &doc, &toggles);
+  auto key = [&](Key k, KeyMods mods = {}) {
+    InputEvent e;
+    e.key = k;
+    e.mods = mods;
+    return input.Handle(e);
+  };
+  auto mouse = [&](InputEvent::Type type, const Eigen::Vector2d& at, KeyMods mods = {},
+                   MouseButton button = MouseButton::kLeft) {
+    InputEvent e;
+    e.type = type;
+    e.button = button;
+    e.mods = mods;
+    e.x = at.x();
+    e.y = at.y();
+    return input.Handle(e);
+  };
+  auto click = [&](const Eigen::Vector2d& at, KeyMods mods = {}) {
+    mouse(InputEvent::Type::kMove, at);
+    mouse(InputEvent::Type::kButtonPress, at, mods);
+    return mouse(InputEvent::Type::kButtonRelease, at, mods);
+  };
+  Eigen::Vector2d object;
+  ASSERT_TRUE(camera.ProjectToWindow(
+      truth[0].center + Eigen::Vector3d(0, 0.3 * truth[0].dimensions.y(), 0), &object));
+  // Tools.
+  key(Key::kK);
+  EXPECT_EQ(c.tool(), Tool::kKeypoint);
+  key(Key::kR);
+  EXPECT_EQ(c.tool(), Tool::kRectangle);
+  key(Key::kV);
+  EXPECT_EQ(c.tool(), Tool::kSelect);
+  key(Key::kB);
+  EXPECT_EQ(c.tool(), Tool::kBox);
+  // Shift+click fits a box; a digit sets its class; Ctrl+D duplicates, Del deletes.
+  const InputOutcome fitted = click(object, {false, true, false});
+  ASSERT_EQ(doc.annotations().boxes.size(), 1u) << fitted.status;
+  EXPECT_FALSE(fitted.status.empty());
+  double best_iou = 0;  // the object under the cursor (the view may show another in front)
+  for (const OrientedBox& t : truth)
+    best_iou = std::max(best_iou, BoxIou3d(doc.annotations().boxes[0].box, t));
+  EXPECT_GT(best_iou, 0.5);
+  key(Key::k1);
+  EXPECT_EQ(doc.annotations().boxes[0].class_id, 1);
+  key(Key::k7);  // not a class of metadata.json: nothing
+  EXPECT_EQ(doc.annotations().boxes[0].class_id, 1);
+  const long long one_box = doc.generation();
+  key(Key::kD, {true, false, false});
+  EXPECT_EQ(doc.annotations().boxes.size(), 2u);
+  EXPECT_NE(doc.generation(), one_box);  // what the frame preview compares
+  doc.Undo();
+  EXPECT_EQ(doc.generation(), one_box);
+  doc.Redo();
+  key(Key::kDelete);
+  EXPECT_EQ(doc.annotations().boxes.size(), 1u);
+  doc.Select({ItemKind::kBox, 0});
+  key(Key::kBackspace);
+  EXPECT_EQ(doc.annotations().boxes.size(), 0u);
+  // Ctrl+Z, Ctrl+Y, Ctrl+Shift+Z.
+  key(Key::kZ, {true, false, false});
+  EXPECT_EQ(doc.annotations().boxes.size(), 1u);
+  key(Key::kY, {true, false, false});
+  EXPECT_EQ(doc.annotations().boxes.size(), 0u);
+  key(Key::kZ, {true, false, false});
+  key(Key::kZ, {true, false, false});
+  EXPECT_EQ(doc.annotations().boxes.size(), 2u);
+  key(Key::kZ, {true, true, false});  // redo the delete
+  EXPECT_EQ(doc.annotations().boxes.size(), 1u);
+  // What the window does itself: save, quit, fit the view.
+  EXPECT_TRUE(key(Key::kS, {true, false, false}).save);
+  EXPECT_TRUE(key(Key::kQ, {true, false, false}).request_quit);
+  EXPECT_TRUE(key(Key::kF).fit_view);
+  // View toggles and standard views.
+  key(Key::kT);
+  EXPECT_FALSE(toggles.show_frusta);
+  key(Key::kP);
+  EXPECT_TRUE(toggles.show_preview);
+  key(Key::k2, {false, true, false});
+  EXPECT_TRUE(toggles.show_points);
+  key(Key::k1, {false, true, false});
+  EXPECT_FALSE(toggles.show_points);
+  key(Key::kF1);
+  EXPECT_TRUE(camera.orthographic);
+  key(Key::kF4);
+  EXPECT_FALSE(camera.orthographic);
+  // A key the GUI wants goes to the GUI.
+  InputEvent typed;
+  typed.key = Key::kV;
+  typed.gui_wants = true;
+  input.Handle(typed);
+  EXPECT_EQ(c.tool(), Tool::kBox);
+  // Left drag orbits, Shift+left drag and middle drag pan, the wheel zooms; none is a click.
+  const size_t boxes = doc.annotations().boxes.size();
+  const Eigen::Vector2d start(320, 200), end(380, 230);
+  const double yaw = camera.yaw;
+  mouse(InputEvent::Type::kMove, start);
+  mouse(InputEvent::Type::kButtonPress, start);
+  mouse(InputEvent::Type::kMove, end);
+  mouse(InputEvent::Type::kButtonRelease, end);
+  EXPECT_NE(camera.yaw, yaw);
+  EXPECT_EQ(doc.annotations().boxes.size(), boxes);
+  const Eigen::Vector3d target = camera.target;
+  mouse(InputEvent::Type::kButtonPress, end, {}, MouseButton::kMiddle);
+  mouse(InputEvent::Type::kMove, start);
+  mouse(InputEvent::Type::kButtonRelease, start, {}, MouseButton::kMiddle);
+  EXPECT_GT((camera.target - target).norm(), 1e-6);
+  const double distance = camera.distance;
+  InputEvent wheel;
+  wheel.type = InputEvent::Type::kScroll;
+  wheel.y = 1;
+  input.Handle(wheel);
+  EXPECT_LT(camera.distance, distance);
+  // Select tool: press on the selected box and drag moves it as one undoable edit.
+  camera.FitTo(bounds);
+  key(Key::kV);
+  doc.Select({ItemKind::kBox, 0});
+  const OrientedBox before = doc.annotations().boxes[0].box;
+  Eigen::Vector2d grab;
+  ASSERT_TRUE(camera.ProjectToWindow(
+      before.center + Eigen::Vector3d(0, before.dimensions.y() / 2, 0), &grab));
+  mouse(InputEvent::Type::kMove, grab);
+  mouse(InputEvent::Type::kButtonPress, grab);
+  EXPECT_TRUE(c.dragging());
+  mouse(InputEvent::Type::kMove, grab + Eigen::Vector2d(40, 0));
+  mouse(InputEvent::Type::kButtonRelease, grab + Eigen::Vector2d(40, 0));
+  EXPECT_FALSE(c.dragging());
+  EXPECT_GT((doc.annotations().boxes[0].box.center - before.center).norm(), 0.01);
+  EXPECT_EQ(doc.UndoName(), "move box");
 }
 
 }  // namespace

@@ -7,23 +7,27 @@ namespace scenelabel {
 
 void ViewCamera::SetUp(const Eigen::Vector3d& up) {
   up_ = up.normalized();
-  const Eigen::Vector3d seed = std::abs(up_.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d seed =
+      std::abs(up_.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ();
   ground_z_ = seed.cross(up_).normalized();
   ground_x_ = up_.cross(ground_z_).normalized();
 }
 
 Eigen::Vector3d ViewCamera::Forward() const {
-  const Eigen::Vector3d offset = std::cos(pitch) * (std::sin(yaw) * ground_x_ + std::cos(yaw) * ground_z_) +
-                                 std::sin(pitch) * up_;
+  const Eigen::Vector3d offset =
+      std::cos(pitch) * (std::sin(yaw) * ground_x_ + std::cos(yaw) * ground_z_) +
+      std::sin(pitch) * up_;
   return -offset.normalized();
 }
 
 Eigen::Vector3d ViewCamera::Eye() const { return target - distance * Forward(); }
 
-void ViewCamera::Basis(Eigen::Vector3d* right, Eigen::Vector3d* true_up, Eigen::Vector3d* forward) const {
+void ViewCamera::Basis(Eigen::Vector3d* right, Eigen::Vector3d* true_up,
+                       Eigen::Vector3d* forward) const {
   *forward = Forward();
   Eigen::Vector3d r = forward->cross(up_);
-  if (r.norm() < 1e-9) r = std::cos(yaw) * ground_x_ - std::sin(yaw) * ground_z_;  // looking along up
+  if (r.norm() < 1e-9)
+    r = std::cos(yaw) * ground_x_ - std::sin(yaw) * ground_z_;  // looking along up
   *right = r.normalized();
   *true_up = right->cross(*forward).normalized();
 }
@@ -78,7 +82,9 @@ void ViewCamera::Pan(double dx, double dy) {
   target += (-dx * r + dy * u) * metres_per_pixel;
 }
 
-void ViewCamera::Zoom(double steps) { distance = std::clamp(distance * std::pow(0.88, steps), 0.05, 500.0); }
+void ViewCamera::Zoom(double steps) {
+  distance = std::clamp(distance * std::pow(0.88, steps), 0.05, 500.0);
+}
 
 void ViewCamera::FitTo(const Eigen::AlignedBox3d& bounds) {
   if (bounds.isEmpty()) return;
@@ -90,9 +96,18 @@ void ViewCamera::FitTo(const Eigen::AlignedBox3d& bounds) {
 void ViewCamera::SetStandardView(StandardView view) {
   orthographic = true;
   switch (view) {
-    case StandardView::kTop: pitch = 1.5707; yaw = 0; break;
-    case StandardView::kFront: pitch = 0; yaw = 0; break;
-    case StandardView::kSide: pitch = 0; yaw = 1.5707963; break;
+    case StandardView::kTop:
+      pitch = 1.5707;
+      yaw = 0;
+      break;
+    case StandardView::kFront:
+      pitch = 0;
+      yaw = 0;
+      break;
+    case StandardView::kSide:
+      pitch = 0;
+      yaw = 1.5707963;
+      break;
   }
 }
 
@@ -115,7 +130,8 @@ ViewRay ViewCamera::PixelRay(double x, double y) const {
 }
 
 bool ViewCamera::ProjectToWindow(const Eigen::Vector3d& world, Eigen::Vector2d* pixel) const {
-  const Eigen::Vector4f clip = ProjectionMatrix() * ViewMatrix() * Eigen::Vector4f(world.x(), world.y(), world.z(), 1.0f);
+  const Eigen::Vector4f clip =
+      ProjectionMatrix() * ViewMatrix() * Eigen::Vector4f(world.x(), world.y(), world.z(), 1.0f);
   if (clip.w() <= 1e-9f) return false;
   const double nx = clip.x() / clip.w(), ny = clip.y() / clip.w();
   *pixel = {(nx + 1) / 2 * width, (1 - ny) / 2 * height};

@@ -10,6 +10,7 @@
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/io/poses.h"
+#include "scenelabel/io/scene_layout.h"
 #include "scenelabel/io/stray_capture.h"
 #include "scenelabel/io/video.h"
 #include "scenelabel/synth/shapes.h"
@@ -104,7 +105,7 @@ void WriteTruthFiles(const fs::path& root, const SynthWorld& world, const Rigid3
   }
   WriteAnnotations(root / "annotations.json", loose);
   WriteMetadata(root / "metadata.json", metadata);
-  WriteJsonFile(root / "ground_truth" / "boxes.json", AnnotationsToJson(truth));
+  WriteJsonFile(CaptureGroundTruth(root).Boxes(), AnnotationsToJson(truth));
   Mesh scene;
   for (const SynthSurface& s : world.surfaces) {
     Mesh m = s.mesh;
@@ -112,7 +113,7 @@ void WriteTruthFiles(const fs::path& root, const SynthWorld& world, const Rigid3
     m.colors.assign(m.vertices.size(), s.material.base_color);
     scene.Append(m);
   }
-  WriteMesh(root / "ground_truth" / "scene.ply", scene);
+  WriteMesh(CaptureGroundTruth(root).SceneMesh(), scene);
 }
 
 }  // namespace
@@ -139,7 +140,7 @@ SynthResult WriteSynthCapture(const fs::path& out, const SynthOptions& options) 
   const fs::path root = staged.path();
   CreateDirectories(root / "depth");
   CreateDirectories(root / "confidence");
-  CreateDirectories(root / "ground_truth" / "instance");
+  CreateDirectories(CaptureGroundTruth(root).InstanceDir());
 
   SynthWorldOptions world_options;
   world_options.seed = options.seed;
@@ -154,6 +155,7 @@ SynthResult WriteSynthCapture(const fs::path& out, const SynthOptions& options) 
   const Rigid3d arkit_from_floor = ArkitFromFloor(floor_from_camera.front());
 
   std::vector<Rigid3d> truth;
+  truth.reserve(floor_from_camera.size());
   for (const Rigid3d& p : floor_from_camera) truth.push_back(arkit_from_floor * p);
   DriftOptions drift;
   drift.seed = options.seed;
@@ -171,7 +173,7 @@ SynthResult WriteSynthCapture(const fs::path& out, const SynthOptions& options) 
     odometry_records.push_back({t, i, odometry[i]});
   }
   WriteStrayOdometry(root / "odometry.csv", odometry_records);
-  WriteFramesCsv(root / "ground_truth" / "frames.csv", true_records);
+  WriteFramesCsv(CaptureGroundTruth(root).Frames(), true_records);
   WriteCameraMatrixCsv(root / "camera_matrix.csv", color_camera.K());
   WriteImuCsv(root / "imu.csv", SimulateImu(truth, options.fps));
   WriteTruthFiles(root, world, arkit_from_floor, options);
@@ -191,7 +193,7 @@ SynthResult WriteSynthCapture(const fs::path& out, const SynthOptions& options) 
     video.Write(bgr);
     WritePng(root / "depth" / (stem + ".png"), depth);
     WritePng(root / "confidence" / (stem + ".png"), confidence);
-    WritePng(root / "ground_truth" / "instance" / (stem + ".png"), instance);
+    WritePng(CaptureGroundTruth(root).InstancePng(stem), instance);
     progress.Advance();
   }
   video.Close();
@@ -212,7 +214,7 @@ SynthResult WriteSynthCapture(const fs::path& out, const SynthOptions& options) 
                          {"path_length_m", result.path_length_m},
                          {"odometry_ate_m", result.odometry_ate_m},
                          {"classes", SynthClassNames()}};
-  WriteJsonFile(root / "ground_truth" / "synth.json", info);
+  WriteJsonFile(CaptureGroundTruth(root).SynthInfo(), info);
   staged.Commit();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

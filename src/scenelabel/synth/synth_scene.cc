@@ -100,7 +100,7 @@ Material RandomMaterial(std::mt19937_64& rng) {
 
 void AddRoom(SynthWorld* world, std::mt19937_64& rng) {
   const float s = world->room_half_size, h = world->room_height;
-  auto quad = [](Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
+  auto quad = [](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
     Mesh m;
     m.vertices = {a, b, c, d};
     m.triangles = {{0, 1, 2}, {0, 2, 3}};

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "scenelabel/util/error.h"
+#include "scenelabel/util/fault.h"
 
 namespace fs = std::filesystem;
 
@@ -38,7 +39,8 @@ void WriteAll(int fd, const std::string& content, const fs::path& path) {
 // .bak, so .bak is always a whole previous version.
 void KeepBackup(const fs::path& path, const fs::path& temp) {
   const fs::path bak = path.string() + ".bak";
-  const fs::path bak_temp = path.parent_path() / ("." + path.filename().string() + ".bak-" + UniqueSuffix());
+  const fs::path bak_temp =
+      path.parent_path() / ("." + path.filename().string() + ".bak-" + UniqueSuffix());
   std::error_code ec;
   fs::create_hard_link(path, bak_temp, ec);
   if (ec) {
@@ -95,14 +97,21 @@ void WriteFileAtomic(const fs::path& path, const std::string& content, bool keep
     ::unlink(temp.c_str());
     throw;
   }
-  ::close(fd);
+  if (::close(fd) != 0) {
+    const std::string why = std::strerror(errno);
+    ::unlink(temp.c_str());
+    throw InputError(path.string(), "", "cannot be written: " + why);
+  }
+  KillPoint("atomic-write.temp-written");
   std::error_code ec;
   if (keep_backup && fs::exists(path)) KeepBackup(path, temp);
+  KillPoint("atomic-write.backup-kept");
   fs::rename(temp, path, ec);
   if (ec) {
     ::unlink(temp.c_str());
     throw InputError(path.string(), "", "cannot be replaced: " + ec.message());
   }
+  KillPoint("atomic-write.renamed");
   const int dir_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dir_fd >= 0) {
     ::fsync(dir_fd);
@@ -130,6 +139,7 @@ StagedDir::~StagedDir() {
 
 void StagedDir::Commit() {
   SL_CHECK(!committed_);
+  KillPoint("staged-dir.before-commit");
   std::error_code ec;
   if (fs::exists(target_)) {
     SL_CHECK(overwrite_);
@@ -138,15 +148,18 @@ void StagedDir::Commit() {
     // leftover that ScenesIn never takes for a scene).
     if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) == 0) {
       committed_ = true;
+      KillPoint("staged-dir.exchanged");
       fs::remove_all(staging_, ec);
       return;
     }
     if (errno != EINVAL && errno != ENOSYS) {
-      throw InputError(target_.string(), "", std::string("cannot be replaced: ") + std::strerror(errno));
+      throw InputError(target_.string(), "",
+                       std::string("cannot be replaced: ") + std::strerror(errno));
     }
     // A file system without RENAME_EXCHANGE: two renames, the old folder kept until the new one
     // is in place.
-    const fs::path old = target_.parent_path() / ("." + target_.filename().string() + ".old-" + UniqueSuffix());
+    const fs::path old =
+        target_.parent_path() / ("." + target_.filename().string() + ".old-" + UniqueSuffix());
     fs::rename(target_, old, ec);
     if (ec) throw InputError(target_.string(), "", "cannot be replaced: " + ec.message());
     fs::rename(staging_, target_, ec);

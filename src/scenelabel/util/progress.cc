@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "scenelabel/util/log.h"
@@ -10,7 +11,7 @@ namespace scenelabel {
 namespace {
 std::string FormatDuration(double seconds) {
   if (seconds < 0 || seconds > 1e7) return "--:--";
-  const long s = static_cast<long>(seconds + 0.5);
+  const long s = std::lround(seconds);
   char buffer[32];
   if (s >= 3600) {
     std::snprintf(buffer, sizeof(buffer), "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);

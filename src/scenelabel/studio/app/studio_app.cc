@@ -25,6 +25,7 @@
 #include "scenelabel/labels/object_geometry.h"
 #include "scenelabel/labels/preview.h"
 #include "scenelabel/studio/controller.h"
+#include "scenelabel/studio/studio_input.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/log.h"
 #include "scenelabel/util/text.h"
@@ -32,6 +33,65 @@
 namespace scenelabel {
 namespace fs = std::filesystem;
 namespace {
+
+// The studio's keys (studio_input.h) from GLFW's.
+Key KeyFromGlfw(int key) {
+  if (key >= GLFW_KEY_0 && key <= GLFW_KEY_9)
+    return static_cast<Key>(static_cast<int>(Key::k0) + (key - GLFW_KEY_0));
+  switch (key) {
+    case GLFW_KEY_B:
+      return Key::kB;
+    case GLFW_KEY_K:
+      return Key::kK;
+    case GLFW_KEY_R:
+      return Key::kR;
+    case GLFW_KEY_V:
+      return Key::kV;
+    case GLFW_KEY_F:
+      return Key::kF;
+    case GLFW_KEY_T:
+      return Key::kT;
+    case GLFW_KEY_P:
+      return Key::kP;
+    case GLFW_KEY_Z:
+      return Key::kZ;
+    case GLFW_KEY_Y:
+      return Key::kY;
+    case GLFW_KEY_S:
+      return Key::kS;
+    case GLFW_KEY_D:
+      return Key::kD;
+    case GLFW_KEY_Q:
+      return Key::kQ;
+    case GLFW_KEY_DELETE:
+      return Key::kDelete;
+    case GLFW_KEY_BACKSPACE:
+      return Key::kBackspace;
+    case GLFW_KEY_F1:
+      return Key::kF1;
+    case GLFW_KEY_F2:
+      return Key::kF2;
+    case GLFW_KEY_F3:
+      return Key::kF3;
+    case GLFW_KEY_F4:
+      return Key::kF4;
+    default:
+      return Key::kOther;
+  }
+}
+
+KeyMods ModsFromGlfw(int mods) {
+  KeyMods m;
+  m.ctrl = (mods & GLFW_MOD_CONTROL) != 0;
+  m.shift = (mods & GLFW_MOD_SHIFT) != 0;
+  m.alt = (mods & GLFW_MOD_ALT) != 0;
+  return m;
+}
+
+// OpenGL takes a byte offset into the bound buffer as a pointer.
+const void* BufferOffset(size_t bytes) {
+  return reinterpret_cast<const void*>(bytes);  // NOLINT(performance-no-int-to-ptr)
+}
 
 GLuint CompileProgram(const char* vertex, const char* fragment) {
   auto stage = [](GLenum type, const char* source) {
@@ -82,7 +142,8 @@ void main() { gl_Position = mvp * vec4(position, 1.0); gl_PointSize = 8.0; v_col
 struct LineBatch {
   std::vector<float> data;  // x y z r g b per vertex
   void Add(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3f& c) {
-    for (const Eigen::Vector3d& p : {a, b}) data.insert(data.end(), {float(p.x()), float(p.y()), float(p.z()), c.x(), c.y(), c.z()});
+    for (const Eigen::Vector3d& p : {a, b})
+      data.insert(data.end(), {float(p.x()), float(p.y()), float(p.z()), c.x(), c.y(), c.z()});
   }
 };
 
@@ -93,14 +154,20 @@ Eigen::Vector3f ClassRgb(int class_id) {
 
 class StudioWindow {
  public:
-  StudioWindow(const fs::path& scene, const StudioOptions& options) : scene_(scene), options_(options), layout_(scene) {
+  StudioWindow(const fs::path& scene, const StudioOptions& options)
+      : scene_(scene), options_(options), layout_(scene) {
     const auto start = std::chrono::steady_clock::now();
     if (!fs::exists(layout_.IntegratedMesh()))
-      throw InputError(layout_.IntegratedMesh().string(), "", "expected an integrated scene: run `scenelabel integrate` first");
+      throw InputError(layout_.IntegratedMesh().string(), "",
+                       "expected an integrated scene: run `scenelabel integrate` first");
     Mesh mesh = ReadMesh(layout_.IntegratedMesh());
     if (!mesh.HasNormals()) mesh.ComputeVertexNormals();
-    if (!mesh.HasColors()) mesh.colors.assign(mesh.vertices.size(), Eigen::Vector3f(0.7f, 0.7f, 0.7f));
+    if (!mesh.HasColors())
+      mesh.colors.assign(mesh.vertices.size(), Eigen::Vector3f(0.7f, 0.7f, 0.7f));
     document_ = std::make_unique<AnnotationDocument>(scene);
+    input_ = std::make_unique<StudioInput>(
+        &camera_, [this]() -> StudioController& { return Controller(); },
+        [this] { return ControllerReady(); }, document_.get(), &view_);
     const fs::path capture = layout_.CaptureInfo();
     gravity_aligned_ = fs::exists(capture) && ReadCaptureInfo(capture).gravity_aligned;
     up_ = gravity_aligned_ ? Eigen::Vector3d(0, 1, 0) : Eigen::Vector3d(0, -1, 0);
@@ -123,18 +190,21 @@ class StudioWindow {
       if (options.distance > 0) camera_.distance = options.distance;
     }
     restore_prompt_ = document_->HasNewerAutosave();
-    show_preview_ = options.show_preview;
+    view_.show_preview = options.show_preview;
     load_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
   int Run() {
-    glfwSetErrorCallback([](int, const char* message) { LogWarning(std::string("GLFW: ") + message); });
-    if (!glfwInit()) throw InputError("DISPLAY", "", "cannot open a window (is there a display? try xvfb-run)");
+    glfwSetErrorCallback(
+        [](int, const char* message) { LogWarning(std::string("GLFW: ") + message); });
+    if (!glfwInit())
+      throw InputError("DISPLAY", "", "cannot open a window (is there a display? try xvfb-run)");
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
     glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GL_TRUE);
-    window_ = glfwCreateWindow(options_.width, options_.height, "scenelabel studio", nullptr, nullptr);
+    window_ =
+        glfwCreateWindow(options_.width, options_.height, "scenelabel studio", nullptr, nullptr);
     if (!window_) {
       glfwTerminate();
       throw InputError("DISPLAY", "", "cannot create an OpenGL 3.3 core window");
@@ -153,27 +223,43 @@ class StudioWindow {
     glfwSetWindowUserPointer(window_, this);
     glfwSetKeyCallback(window_, [](GLFWwindow* w, int key, int scancode, int action, int mods) {
       ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
-      if (action != GLFW_RELEASE) static_cast<StudioWindow*>(glfwGetWindowUserPointer(w))->events_.push_back({0, key, mods, 0, 0});
+      if (action == GLFW_RELEASE) return;
+      InputEvent e;
+      e.type = InputEvent::Type::kKey;
+      e.key = KeyFromGlfw(key);
+      e.mods = ModsFromGlfw(mods);
+      static_cast<StudioWindow*>(glfwGetWindowUserPointer(w))->events_.push_back(e);
     });
     glfwSetMouseButtonCallback(window_, [](GLFWwindow* w, int button, int action, int mods) {
       ImGui_ImplGlfw_MouseButtonCallback(w, button, action, mods);
-      double x = 0, y = 0;
-      glfwGetCursorPos(w, &x, &y);
-      static_cast<StudioWindow*>(glfwGetWindowUserPointer(w))->events_.push_back({action == GLFW_PRESS ? 1 : 2, button, mods, x, y});
+      InputEvent e;
+      e.type =
+          action == GLFW_PRESS ? InputEvent::Type::kButtonPress : InputEvent::Type::kButtonRelease;
+      e.button = button == GLFW_MOUSE_BUTTON_MIDDLE  ? MouseButton::kMiddle
+                 : button == GLFW_MOUSE_BUTTON_RIGHT ? MouseButton::kRight
+                                                     : MouseButton::kLeft;
+      e.mods = ModsFromGlfw(mods);
+      glfwGetCursorPos(w, &e.x, &e.y);
+      static_cast<StudioWindow*>(glfwGetWindowUserPointer(w))->events_.push_back(e);
     });
     glfwSetScrollCallback(window_, [](GLFWwindow* w, double dx, double dy) {
       ImGui_ImplGlfw_ScrollCallback(w, dx, dy);
-      auto* self = static_cast<StudioWindow*>(glfwGetWindowUserPointer(w));
-      if (!ImGui::GetIO().WantCaptureMouse) self->camera_.Zoom(dy);
+      InputEvent e;
+      e.type = InputEvent::Type::kScroll;
+      e.y = dy;
+      static_cast<StudioWindow*>(glfwGetWindowUserPointer(w))->events_.push_back(e);
     });
     const auto upload_start = std::chrono::steady_clock::now();
     Upload();
     DrawFrame();
     glfwSwapBuffers(window_);
     char line[256];
-    std::snprintf(line, sizeof(line), "studio: opened %s, %zu triangles: %.2f s to read and index, %.2f s to the first frame",
-                  scene_.string().c_str(), mesh_triangles_, load_seconds_,
-                  load_seconds_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - upload_start).count());
+    std::snprintf(
+        line, sizeof(line),
+        "studio: opened %s, %zu triangles: %.2f s to read and index, %.2f s to the first frame",
+        scene_.string().c_str(), mesh_triangles_, load_seconds_,
+        load_seconds_ +
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - upload_start).count());
     LogInfo(line);
     int frame = 1;
     auto last = std::chrono::steady_clock::now();
@@ -194,8 +280,8 @@ class StudioWindow {
       if (options_.report_frames > 0 && frame > 5) {
         frame_ms_sum += ms;
         if (++frame_ms_count == options_.report_frames) {
-          std::fprintf(stderr, "studio: %zu triangles, %.1f ms per frame over %d frames\n", mesh_triangles_,
-                       frame_ms_sum / frame_ms_count, frame_ms_count);
+          std::fprintf(stderr, "studio: %zu triangles, %.1f ms per frame over %d frames\n",
+                       mesh_triangles_, frame_ms_sum / frame_ms_count, frame_ms_count);
           quit_ = true;
         }
       }
@@ -220,12 +306,14 @@ class StudioWindow {
  private:
   // The controller, once the picking index is ready (waits for it the first time).
   bool ControllerReady() {
-    return controller_ || picker_future_.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+    return controller_ ||
+           picker_future_.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
   }
   StudioController& Controller() {
     if (!controller_) {
       picker_ = picker_future_.get();
-      controller_ = std::make_unique<StudioController>(document_.get(), picker_.get(), up_, gravity_aligned_);
+      controller_ =
+          std::make_unique<StudioController>(document_.get(), picker_.get(), up_, gravity_aligned_);
     }
     return *controller_;
   }
@@ -246,14 +334,17 @@ class StudioWindow {
     GLuint vbo = 0, ebo = 0;
     glGenBuffers(1, &vbo);
     glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(float)), v.data(), GL_STATIC_DRAW);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(float)), v.data(),
+                 GL_STATIC_DRAW);
     for (int a = 0; a < 3; ++a) {
       glEnableVertexAttribArray(a);
-      glVertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float), reinterpret_cast<void*>(a * 3 * sizeof(float)));
+      glVertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float),
+                            BufferOffset(static_cast<size_t>(a) * 3 * sizeof(float)));
     }
     glGenBuffers(1, &ebo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(scene_mesh_.triangles.size() * sizeof(Eigen::Vector3i)),
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(scene_mesh_.triangles.size() * sizeof(Eigen::Vector3i)),
                  scene_mesh_.triangles.data(), GL_STATIC_DRAW);
     glGenVertexArrays(1, &line_vao_);
     glBindVertexArray(line_vao_);
@@ -262,7 +353,8 @@ class StudioWindow {
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
     glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+                          BufferOffset(3 * sizeof(float)));
     glBindVertexArray(0);
     glEnable(GL_PROGRAM_POINT_SIZE);
   }
@@ -277,17 +369,20 @@ class StudioWindow {
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     const double extent = std::max(1.0, bounds_.diagonal().norm());
-    const Eigen::Matrix4f mvp = camera_.ProjectionMatrix(0.01 * std::min(1.0, camera_.distance), 10 * extent + camera_.distance) * camera_.ViewMatrix();
+    const Eigen::Matrix4f mvp = camera_.ProjectionMatrix(0.01 * std::min(1.0, camera_.distance),
+                                                         10 * extent + camera_.distance) *
+                                camera_.ViewMatrix();
     glUseProgram(mesh_program_);
     glUniformMatrix4fv(glGetUniformLocation(mesh_program_, "mvp"), 1, GL_FALSE, mvp.data());
     const Eigen::Vector3f eye = camera_.Eye().cast<float>();
     glUniform3f(glGetUniformLocation(mesh_program_, "eye"), eye.x(), eye.y(), eye.z());
     glUniform1f(glGetUniformLocation(mesh_program_, "point_size"), 2.0f);
     glBindVertexArray(mesh_vao_);
-    if (show_points_) {
+    if (view_.show_points) {
       glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(mesh_vertices_));
     } else {
-      glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh_triangles_), GL_UNSIGNED_INT, nullptr);
+      glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh_triangles_), GL_UNSIGNED_INT,
+                     nullptr);
     }
     // Boxes, keypoints, rectangles, frusta as lines (and points), drawn over the mesh.
     LineBatch lines, points;
@@ -295,9 +390,12 @@ class StudioWindow {
     const Selection sel = document_->selection();
     for (size_t i = 0; i < a.boxes.size(); ++i) {
       const bool selected = sel.kind == ItemKind::kBox && sel.index == static_cast<int>(i);
-      const Eigen::Vector3f c = selected ? Eigen::Vector3f(1, 1, 0.2f) : ClassRgb(a.boxes[i].class_id);
-      const bool dragged = controller_ && controller_->dragging() && controller_->dragged_index() == static_cast<int>(i);
-      const auto corners = dragged ? controller_->dragged_box().Corners() : a.boxes[i].box.Corners();
+      const Eigen::Vector3f c =
+          selected ? Eigen::Vector3f(1, 1, 0.2f) : ClassRgb(a.boxes[i].class_id);
+      const bool dragged = controller_ && controller_->dragging() &&
+                           controller_->dragged_index() == static_cast<int>(i);
+      const auto corners =
+          dragged ? controller_->dragged_box().Corners() : a.boxes[i].box.Corners();
       for (int p = 0; p < 8; ++p)
         for (int bit = 0; bit < 3; ++bit)
           if (!(p & (1 << bit))) lines.Add(corners[p], corners[p | (1 << bit)], c);
@@ -306,11 +404,14 @@ class StudioWindow {
       const RectangleAnnotation& r = a.rectangles[i];
       Eigen::Vector3d q[4];
       const double sx[4] = {-1, 1, 1, -1}, sy[4] = {-1, -1, 1, 1};
-      for (int k = 0; k < 4; ++k) q[k] = r.center + r.rotation * Eigen::Vector3d(sx[k] * r.size.x() / 2, sy[k] * r.size.y() / 2, 0);
+      for (int k = 0; k < 4; ++k)
+        q[k] = r.center +
+               r.rotation * Eigen::Vector3d(sx[k] * r.size.x() / 2, sy[k] * r.size.y() / 2, 0);
       for (int k = 0; k < 4; ++k) lines.Add(q[k], q[(k + 1) % 4], ClassRgb(r.class_id));
     }
-    for (const KeypointAnnotation& k : a.keypoints) points.Add(k.position, k.position, ClassRgb(k.class_id));
-    if (show_frusta_) {
+    for (const KeypointAnnotation& k : a.keypoints)
+      points.Add(k.position, k.position, ClassRgb(k.class_id));
+    if (view_.show_frusta) {
       for (size_t i = 0; i < poses_.size(); i += 10) {
         const Rigid3d& p = poses_[i];
         const double s = 0.05;
@@ -331,102 +432,37 @@ class StudioWindow {
     for (LineBatch* batch : {&lines, &points}) {
       if (batch->data.empty()) continue;
       glBindBuffer(GL_ARRAY_BUFFER, line_vbo_);
-      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(batch->data.size() * sizeof(float)), batch->data.data(), GL_STREAM_DRAW);
-      glDrawArrays(batch == &lines ? GL_LINES : GL_POINTS, 0, static_cast<GLsizei>(batch->data.size() / 6));
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(batch->data.size() * sizeof(float)),
+                   batch->data.data(), GL_STREAM_DRAW);
+      glDrawArrays(batch == &lines ? GL_LINES : GL_POINTS, 0,
+                   static_cast<GLsizei>(batch->data.size() / 6));
     }
     glBindVertexArray(0);
   }
 
+  // This frame's input, in order: the cursor's position (drags), then the queued events, each
+  // through StudioInput (studio/studio_input.h, where every key and gesture is mapped).
   void HandleInput() {
-    ImGuiIO& io = ImGui::GetIO();
+    const ImGuiIO& io = ImGui::GetIO();
     int ww = 1, wh = 1;
     glfwGetWindowSize(window_, &ww, &wh);
-    const double scale_x = static_cast<double>(camera_.width) / std::max(1, ww);
-    const double scale_y = static_cast<double>(camera_.height) / std::max(1, wh);
-    // Dragging with a held button: orbit (left), pan (middle, or Shift+left).
-    double x = 0, y = 0;
-    glfwGetCursorPos(window_, &x, &y);
-    if (button_down_ >= 0) {
-      const double dx = x - last_x_, dy = y - last_y_;
-      drag_ += std::abs(dx) + std::abs(dy);
-      if (controller_ && controller_->dragging()) {
-        controller_->UpdateDrag(camera_.PixelRay(x * scale_x, y * scale_y));
-      } else if (drag_ >= 3) {
-        if (button_down_ == GLFW_MOUSE_BUTTON_MIDDLE || (button_down_ == GLFW_MOUSE_BUTTON_LEFT && (down_mods_ & GLFW_MOD_SHIFT)))
-          camera_.Pan(dx * scale_x, dy * scale_y);
-        else if (button_down_ == GLFW_MOUSE_BUTTON_LEFT)
-          camera_.Orbit(dx, dy);
-      }
-    }
-    last_x_ = x;
-    last_y_ = y;
-    std::vector<InputEvent> events;
-    events.swap(events_);
-    for (const InputEvent& e : events) {
-      if (e.type == 1) {  // button pressed
-        if (io.WantCaptureMouse || button_down_ >= 0) continue;
-        button_down_ = e.code;
-        down_mods_ = e.mods;
-        drag_ = 0;
-        last_x_ = e.x;
-        last_y_ = e.y;
-        // With the select tool, pressing on the selected box grabs it: drag moves it, Ctrl+drag
-        // turns it, Alt+drag pushes the grabbed face (resize).
-        if (e.code == GLFW_MOUSE_BUTTON_LEFT && Controller().tool() == Tool::kSelect) {
-          const auto mode = (e.mods & GLFW_MOD_CONTROL) ? StudioController::DragMode::kRotate
-                            : (e.mods & GLFW_MOD_ALT)   ? StudioController::DragMode::kResize
-                                                        : StudioController::DragMode::kMove;
-          Controller().BeginDrag(camera_.PixelRay(e.x * scale_x, e.y * scale_y), mode);
-        }
-      } else if (e.type == 2) {  // button released: a click when the mouse did not move
-        if (e.code != button_down_) continue;
-        if (Controller().dragging()) {
-          Controller().EndDrag();
-          button_down_ = -1;
-          continue;
-        }
-        if (e.code == GLFW_MOUSE_BUTTON_LEFT && drag_ < 3) {
-          const ViewRay ray = camera_.PixelRay(e.x * scale_x, e.y * scale_y);
-          RunAction([&] { status_ = Controller().Click(ray, (e.mods & GLFW_MOD_SHIFT) != 0); });
-        }
-        button_down_ = -1;
-      } else if (!io.WantCaptureKeyboard) {
-        HandleKey(e.code, e.mods);
-      }
-    }
-  }
-
-  void HandleKey(int key, int mods) {
-    const bool ctrl = mods & GLFW_MOD_CONTROL, shift = mods & GLFW_MOD_SHIFT;
-    if (ctrl) {
-      if (key == GLFW_KEY_Z && shift) document_->Redo();
-      else if (key == GLFW_KEY_Z) document_->Undo();
-      else if (key == GLFW_KEY_Y) document_->Redo();
-      else if (key == GLFW_KEY_S) Save();
-      else if (key == GLFW_KEY_D) status_ = Controller().DuplicateSelected();
-      else if (key == GLFW_KEY_Q) RequestQuit();
-      return;
-    }
-    switch (key) {
-      case GLFW_KEY_B: Controller().SetTool(Tool::kBox); break;
-      case GLFW_KEY_K: Controller().SetTool(Tool::kKeypoint); break;
-      case GLFW_KEY_R: Controller().SetTool(Tool::kRectangle); break;
-      case GLFW_KEY_V: Controller().SetTool(Tool::kSelect); break;
-      case GLFW_KEY_F: camera_.FitTo(bounds_); break;
-      case GLFW_KEY_T: show_frusta_ = !show_frusta_; break;
-      case GLFW_KEY_P: show_preview_ = !show_preview_; break;
-      case GLFW_KEY_DELETE:
-      case GLFW_KEY_BACKSPACE: status_ = Controller().DeleteSelected(); break;
-      case GLFW_KEY_F1: camera_.SetStandardView(StandardView::kTop); break;
-      case GLFW_KEY_F2: camera_.SetStandardView(StandardView::kFront); break;
-      case GLFW_KEY_F3: camera_.SetStandardView(StandardView::kSide); break;
-      case GLFW_KEY_F4: camera_.orthographic = false; break;
-      default:
-        if (key >= GLFW_KEY_0 && key <= GLFW_KEY_9) {
-          if (shift && key == GLFW_KEY_1) show_points_ = false;
-          else if (shift && key == GLFW_KEY_2) show_points_ = true;
-          else if (!shift && document_->metadata().Find(key - GLFW_KEY_0)) status_ = Controller().SetClassOfSelected(key - GLFW_KEY_0);
-        }
+    input_->SetPixelScale(static_cast<double>(camera_.width) / std::max(1, ww),
+                          static_cast<double>(camera_.height) / std::max(1, wh));
+    InputEvent move;
+    move.type = InputEvent::Type::kMove;
+    glfwGetCursorPos(window_, &move.x, &move.y);
+    std::vector<InputEvent> events = {move};
+    events.insert(events.end(), events_.begin(), events_.end());
+    events_.clear();
+    for (InputEvent& e : events) {
+      e.gui_wants = e.type == InputEvent::Type::kKey ? io.WantCaptureKeyboard : io.WantCaptureMouse;
+      RunAction([&] {
+        const InputOutcome out = input_->Handle(e);
+        if (!out.status.empty()) status_ = out.status;
+        if (out.save) Save();
+        if (out.request_quit) RequestQuit();
+        if (out.fit_view) camera_.FitTo(bounds_);
+      });
     }
   }
 
@@ -450,8 +486,10 @@ class StudioWindow {
   }
 
   void RequestQuit() {
-    if (document_->dirty()) confirm_quit_ = true;
-    else quit_ = true;
+    if (document_->dirty())
+      confirm_quit_ = true;
+    else
+      quit_ = true;
   }
 
   void Panels() {
@@ -459,7 +497,8 @@ class StudioWindow {
     ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
     ImGui::SetNextWindowSize(ImVec2(300, 0), ImGuiCond_FirstUseEver);
     ImGui::Begin("scenelabel studio");
-    ImGui::Text("%s%s", scene_.filename().string().c_str(), document_->dirty() ? "  (unsaved)" : "");
+    ImGui::Text("%s%s", scene_.filename().string().c_str(),
+                document_->dirty() ? "  (unsaved)" : "");
     ImGui::Text("%zu triangles, %zu boxes", mesh_triangles_, a.boxes.size());
     ImGui::Separator();
     const Tool tools[] = {Tool::kSelect, Tool::kBox, Tool::kKeypoint, Tool::kRectangle};
@@ -477,26 +516,35 @@ class StudioWindow {
       int count = 0;
       for (const BoxAnnotation& b : a.boxes) count += b.class_id == c.class_id;
       const Eigen::Vector3f rgb = ClassRgb(c.class_id);
-      ImGui::ColorButton(("##c" + std::to_string(c.class_id)).c_str(), ImVec4(rgb.x(), rgb.y(), rgb.z(), 1), 0, ImVec2(12, 12));
+      ImGui::ColorButton(("##c" + std::to_string(c.class_id)).c_str(),
+                         ImVec4(rgb.x(), rgb.y(), rgb.z(), 1), 0, ImVec2(12, 12));
       ImGui::SameLine();
-      const std::string label = std::to_string(c.class_id) + " " + c.name + " (" + std::to_string(count) + ")";
-      if (ImGui::Selectable(label.c_str(), document_->current_class() == c.class_id)) status_ = Controller().SetClassOfSelected(c.class_id);
+      const std::string label =
+          std::to_string(c.class_id) + " " + c.name + " (" + std::to_string(count) + ")";
+      if (ImGui::Selectable(label.c_str(), document_->current_class() == c.class_id))
+        status_ = Controller().SetClassOfSelected(c.class_id);
     }
     ImGui::Separator();
     ImGui::Text("Annotations");
     for (size_t i = 0; i < a.boxes.size(); ++i) {
-      const std::string label = "box " + std::to_string(i) + ": " + document_->ClassName(a.boxes[i].class_id);
-      if (ImGui::Selectable(label.c_str(), document_->selection() == Selection{ItemKind::kBox, static_cast<int>(i)}))
+      const std::string label =
+          "box " + std::to_string(i) + ": " + document_->ClassName(a.boxes[i].class_id);
+      if (ImGui::Selectable(label.c_str(), document_->selection() ==
+                                               Selection{ItemKind::kBox, static_cast<int>(i)}))
         document_->Select({ItemKind::kBox, static_cast<int>(i)});
     }
     for (size_t i = 0; i < a.keypoints.size(); ++i) {
-      const std::string label = "keypoint " + std::to_string(i) + ": " + document_->ClassName(a.keypoints[i].class_id);
-      if (ImGui::Selectable(label.c_str(), document_->selection() == Selection{ItemKind::kKeypoint, static_cast<int>(i)}))
+      const std::string label =
+          "keypoint " + std::to_string(i) + ": " + document_->ClassName(a.keypoints[i].class_id);
+      if (ImGui::Selectable(label.c_str(), document_->selection() ==
+                                               Selection{ItemKind::kKeypoint, static_cast<int>(i)}))
         document_->Select({ItemKind::kKeypoint, static_cast<int>(i)});
     }
     for (size_t i = 0; i < a.rectangles.size(); ++i) {
       const std::string label = "rectangle " + std::to_string(i);
-      if (ImGui::Selectable(label.c_str(), document_->selection() == Selection{ItemKind::kRectangle, static_cast<int>(i)}))
+      if (ImGui::Selectable(
+              label.c_str(),
+              document_->selection() == Selection{ItemKind::kRectangle, static_cast<int>(i)}))
         document_->Select({ItemKind::kRectangle, static_cast<int>(i)});
     }
     const Selection sel = document_->selection();
@@ -504,7 +552,8 @@ class StudioWindow {
       ImGui::Separator();
       OrientedBox box = a.boxes[sel.index].box;
       float pos[3] = {float(box.center.x()), float(box.center.y()), float(box.center.z())};
-      float dims[3] = {float(box.dimensions.x()), float(box.dimensions.y()), float(box.dimensions.z())};
+      float dims[3] = {float(box.dimensions.x()), float(box.dimensions.y()),
+                       float(box.dimensions.z())};
       const Eigen::Vector3d fwd = box.rotation * Eigen::Vector3d::UnitX();
       float yaw = float(std::atan2(-fwd.z(), fwd.x()) * 180 / M_PI);
       bool changed = ImGui::DragFloat3("position", pos, 0.005f);
@@ -544,10 +593,10 @@ class StudioWindow {
     if (ImGui::Button("Redo") && document_->CanRedo()) document_->Redo();
     ImGui::SameLine();
     if (ImGui::Button("Save")) Save();
-    ImGui::Checkbox("frame preview", &show_preview_);
+    ImGui::Checkbox("frame preview", &view_.show_preview);
     ImGui::TextWrapped("%s", status_.c_str());
     ImGui::End();
-    if (show_preview_) PreviewPanel();
+    if (view_.show_preview) PreviewPanel();
     Dialogs();
   }
 
@@ -555,30 +604,34 @@ class StudioWindow {
   // removal; the command also re-fuses each box finer), drawn over the frame.
   void PreviewPanel() {
     ImGui::SetNextWindowPos(ImVec2(float(camera_.width) - 500, 8), ImGuiCond_FirstUseEver);
-    ImGui::Begin("frame preview", &show_preview_);
+    ImGui::Begin("frame preview", &view_.show_preview);
     if (poses_.empty() || records_.empty() || poses_.size() != records_.size()) {
       ImGui::Text("no trajectory: run `scenelabel integrate`");
       ImGui::End();
       return;
     }
-    bool changed = ImGui::SliderInt("frame", &preview_frame_, 0, static_cast<int>(records_.size()) - 1);
+    bool changed =
+        ImGui::SliderInt("frame", &preview_frame_, 0, static_cast<int>(records_.size()) - 1);
     const Annotations& a = document_->annotations();
-    const std::string key = AnnotationsToJson(a).dump();
-    if (key != preview_key_) {
+    if (document_->generation() != preview_generation_) {
       LabelMesh mesh = PlainLabelMesh(scene_mesh_, a);
       RemoveSupport(&mesh, a);
-      labeler_ = mesh.mesh.triangles.empty() ? nullptr : std::make_unique<FrameLabeler>(std::move(mesh), a);
-      preview_key_ = key;
+      labeler_ = mesh.mesh.triangles.empty() ? nullptr
+                                             : std::make_unique<FrameLabeler>(std::move(mesh), a);
+      preview_generation_ = document_->generation();
       changed = true;
     }
     if ((changed || !preview_texture_) && labeler_) {
       const int reduction = intrinsics_.color.width >= 1280 ? 4 : 1;
-      const PinholeCamera cam = intrinsics_.color.Scaled(intrinsics_.color.width / reduction, intrinsics_.color.height / reduction);
+      const PinholeCamera cam = intrinsics_.color.Scaled(intrinsics_.color.width / reduction,
+                                                         intrinsics_.color.height / reduction);
       const FrameLabels labels = labeler_->Label(cam, poses_[preview_frame_]);
       PreviewFrame f;
       const fs::path color = layout_.ColorPath(FrameStem(records_[preview_frame_].frame));
-      f.bgr = fs::exists(color) ? ReadColorImageReduced(color, reduction) : cv::Mat(cv::Mat::zeros(cam.height, cam.width, CV_8UC3));
-      if (f.bgr.size() != cv::Size(cam.width, cam.height)) cv::resize(f.bgr, f.bgr, cv::Size(cam.width, cam.height));
+      f.bgr = fs::exists(color) ? ReadColorImageReduced(color, reduction)
+                                : cv::Mat(cv::Mat::zeros(cam.height, cam.width, CV_8UC3));
+      if (f.bgr.size() != cv::Size(cam.width, cam.height))
+        cv::resize(f.bgr, f.bgr, cv::Size(cam.width, cam.height));
       f.instance = labels.instance;
       for (const BoxLabel& b : labels.boxes) {
         Bbox2dRow r;
@@ -603,12 +656,16 @@ class StudioWindow {
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
       glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, rgba.cols, rgba.rows, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, rgba.cols, rgba.rows, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                   rgba.data);
       preview_size_ = ImVec2(float(rgba.cols), float(rgba.rows));
     }
     if (preview_texture_) {
       const float w = std::min(480.0f, preview_size_.x);
-      ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(preview_texture_)), ImVec2(w, w * preview_size_.y / preview_size_.x));
+      // ImGui's texture id is the GL texture name as a pointer.
+      // NOLINTNEXTLINE(performance-no-int-to-ptr)
+      ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(preview_texture_)),
+                   ImVec2(w, w * preview_size_.y / preview_size_.x));
     } else {
       ImGui::Text("annotate a box to see its labels");
     }
@@ -621,7 +678,8 @@ class StudioWindow {
       restore_prompt_ = false;
     }
     if (ImGui::BeginPopupModal("Restore autosave?", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
-      ImGui::Text("%s is newer than annotations.json\n(the studio did not close cleanly).", document_->AutosavePath().filename().string().c_str());
+      ImGui::Text("%s is newer than annotations.json\n(the studio did not close cleanly).",
+                  document_->AutosavePath().filename().string().c_str());
       if (ImGui::Button("Restore")) {
         try {
           document_->RestoreAutosave();
@@ -678,7 +736,8 @@ class StudioWindow {
     Panels();
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
-    const std::string title = std::string("scenelabel studio - ") + scene_.filename().string() + (document_->dirty() ? " *" : "");
+    const std::string title = std::string("scenelabel studio - ") + scene_.filename().string() +
+                              (document_->dirty() ? " *" : "");
     if (title != title_) {
       glfwSetWindowTitle(window_, title.c_str());
       title_ = title;
@@ -719,18 +778,14 @@ class StudioWindow {
   GLuint mesh_program_ = 0, line_program_ = 0, mesh_vao_ = 0, line_vao_ = 0, line_vbo_ = 0;
   GLuint preview_texture_ = 0;
   ImVec2 preview_size_;
-  bool show_points_ = false, show_frusta_ = true, show_preview_ = false;
+  ViewToggles view_;
   bool quit_ = false, confirm_quit_ = false, restore_prompt_ = false;
-  struct InputEvent {
-    int type = 0;  // 0 key, 1 button pressed, 2 button released
-    int code = 0, mods = 0;
-    double x = 0, y = 0;
-  };
   std::vector<InputEvent> events_;
-  int button_down_ = -1, down_mods_ = 0;
-  double drag_ = 0, last_x_ = 0, last_y_ = 0;
-  std::string status_ = "B: box tool. Click an object to place a box on it, Shift+click to fit one.";
-  std::string error_, title_, preview_key_;
+  std::unique_ptr<StudioInput> input_;
+  std::string status_ =
+      "B: box tool. Click an object to place a box on it, Shift+click to fit one.";
+  std::string error_, title_;
+  long long preview_generation_ = -1;
   int preview_frame_ = 0;
   std::unique_ptr<FrameLabeler> labeler_;
   std::optional<OrientedBox> pending_box_;
