@@ -134,7 +134,69 @@ struct FrameLabeler::Impl {
   std::vector<RectangleAnnotation> rectangles;
   // Per-thread scratch images, reused from frame to frame (no page faults on fresh buffers).
   mutable tbb::enumerable_thread_specific<RasterImage> scene_image, part_image;
+
+  // The steps of Label, for one view.
+  struct View;
+  std::vector<PixelWindow> LabelWindows(const View& view, bool whole_image,
+                                        std::vector<PixelWindow>* box_window,
+                                        std::vector<Eigen::Vector3d>* keypoint_camera) const;
+  const RasterImage& RenderInstances(const View& view, const std::vector<PixelWindow>& windows,
+                                     const DepthCheck* depth_check, FrameLabels* out,
+                                     std::vector<Bounds>* visible) const;
+  BoxLabel LabelBox(const View& view, int k, const Bounds& visible,
+                    const PixelWindow& window) const;
+  Bounds AmodalBounds(const View& view, int k, const PixelWindow& window) const;
+  std::vector<KeypointLabel> LabelKeypoints(const View& view,
+                                            const std::vector<Eigen::Vector3d>& keypoint_camera,
+                                            const RasterImage& image, double tolerance_m) const;
+  std::vector<RectangleLabel> LabelRectangles(const View& view) const;
 };
+
+// One frame's camera and pose.
+struct FrameLabeler::Impl::View {
+  const PinholeCamera& camera;
+  Rigid3d world_from_camera, camera_from_world;
+  Eigen::Matrix3d rotation;  // world_from_camera
+  View(const PinholeCamera& c, const Rigid3d& pose)
+      : camera(c),
+        world_from_camera(pose),
+        camera_from_world(pose.Inverse()),
+        rotation(pose.rotation.toRotationMatrix()) {}
+  // The surface point at pixel (col, row) of `cam` with camera depth z, in world coordinates.
+  Eigen::Vector3d Point(const PinholeCamera& cam, int col, int row, double z) const {
+    return world_from_camera.translation +
+           rotation * Eigen::Vector3d((col - cam.cx) / cam.fx * z, (row - cam.cy) / cam.fy * z, z);
+  }
+};
+
+namespace {
+
+// The frame's own depth at a colour pixel: colour pixel -> nearest depth pixel, per column and
+// row; whether it measured something nearer than z by more than the tolerance.
+class DepthLookup {
+ public:
+  DepthLookup(const FrameLabeler::DepthCheck& check, const PinholeCamera& camera) : check_(check) {
+    const PinholeCamera& d = check.camera;
+    SL_CHECK(check.depth_m.type() == CV_32FC1 && check.depth_m.cols == d.width &&
+             check.depth_m.rows == d.height);
+    for (int col = 0; col < camera.width; ++col)
+      cols_.push_back(static_cast<int>(std::lround((col - camera.cx) / camera.fx * d.fx + d.cx)));
+    for (int row = 0; row < camera.height; ++row)
+      rows_.push_back(static_cast<int>(std::lround((row - camera.cy) / camera.fy * d.fy + d.cy)));
+  }
+  bool MeasuredInFront(int col, int row, float z) const {
+    const int dc = cols_[col], dr = rows_[row];
+    if (dc < 0 || dr < 0 || dc >= check_.camera.width || dr >= check_.camera.height) return false;
+    const float measured = check_.depth_m.at<float>(dr, dc);
+    return measured > 0 && measured < z - check_.tolerance_m;
+  }
+
+ private:
+  const FrameLabeler::DepthCheck& check_;
+  std::vector<int> cols_, rows_;
+};
+
+}  // namespace
 
 FrameLabeler::FrameLabeler(const Mesh& scene, const Annotations& annotations)
     : FrameLabeler(PlainLabelMesh(scene, annotations), annotations) {}
@@ -173,75 +235,53 @@ FrameLabeler::~FrameLabeler() = default;
 
 const LabelMesh& FrameLabeler::label_mesh() const { return impl_->label_mesh; }
 
-FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& world_from_camera,
-                                const DepthCheck* depth_check) const {
-  const Impl& m = *impl_;
-  const int w = camera.width, h = camera.height;
-  const int num_boxes = static_cast<int>(m.boxes.size());
-  FrameLabels out;
-  out.instance = cv::Mat::zeros(h, w, CV_16UC1);
-  if (output_depth) out.depth = cv::Mat::zeros(h, w, CV_32FC1);
-  const Rigid3d camera_from_world = world_from_camera.Inverse();
-  const Eigen::Matrix3d R = world_from_camera.rotation.toRotationMatrix();
-  const Eigen::Vector3d origin = world_from_camera.translation;
-  // The surface point at pixel (col, row) with camera depth z, in world coordinates.
-  auto point = [&](const PinholeCamera& cam, int col, int row, double z) {
-    return Eigen::Vector3d(
-        origin + R * Eigen::Vector3d((col - cam.cx) / cam.fx * z, (row - cam.cy) / cam.fy * z, z));
-  };
-
-  // 1. Where labels can be: a box's surface points project inside the bounds of its projected
-  // corners (the whole image when a corner is behind the camera), keypoints at their pixels.
-  // Only those windows are rendered (merged until disjoint), which is exact and saves the rest.
-  std::vector<PixelWindow> box_window(num_boxes);
+// Where labels can be: a box's surface points project inside the bounds of its projected
+// corners (the whole image when a corner is behind the camera), keypoints at their pixels. Only
+// those windows are rendered (merged until disjoint), which is exact and saves the rest.
+std::vector<PixelWindow> FrameLabeler::Impl::LabelWindows(
+    const View& view, bool whole_image, std::vector<PixelWindow>* box_window,
+    std::vector<Eigen::Vector3d>* keypoint_camera) const {
+  const int w = view.camera.width, h = view.camera.height;
   std::vector<PixelWindow> windows;
-  for (int k = 0; k < num_boxes; ++k) {
-    box_window[k] = ProjectedWindow(m.boxes[k].box, camera, camera_from_world);
-    if (box_window[k].col1 > box_window[k].col0 && box_window[k].row1 > box_window[k].row0)
-      windows.push_back(box_window[k]);
+  box_window->resize(boxes.size());
+  for (size_t k = 0; k < boxes.size(); ++k) {
+    const PixelWindow win = ProjectedWindow(boxes[k].box, view.camera, view.camera_from_world);
+    (*box_window)[k] = win;
+    if (win.col1 > win.col0 && win.row1 > win.row0) windows.push_back(win);
   }
-  std::vector<Eigen::Vector3d> keypoint_camera(m.keypoints.size());
-  for (size_t i = 0; i < m.keypoints.size(); ++i) {
-    const Eigen::Vector3d q = camera_from_world * m.keypoints[i].position;
-    keypoint_camera[i] = q;
+  keypoint_camera->resize(keypoints.size());
+  for (size_t i = 0; i < keypoints.size(); ++i) {
+    const Eigen::Vector3d q = view.camera_from_world * keypoints[i].position;
+    (*keypoint_camera)[i] = q;
     if (q.z() <= 1e-6) continue;
-    const Eigen::Vector2d uv = camera.Project(q);
+    const Eigen::Vector2d uv = view.camera.Project(q);
     const int col = static_cast<int>(std::lround(uv.x())),
               row = static_cast<int>(std::lround(uv.y()));
     if (col >= 0 && row >= 0 && col < w && row < h) windows.push_back({col, row, col + 1, row + 1});
   }
-  if (output_depth) windows = {PixelWindow{0, 0, w, h}};
+  if (whole_image) windows = {PixelWindow{0, 0, w, h}};
   MergeWindows(&windows);
+  return windows;
+}
 
-  RasterImage& image = m.scene_image.local();
+// The instance mask: a pixel is box k's when the nearest surface there is owned by k and lies
+// inside box k (and, with a depth check, the frame's own depth has nothing nearer).
+const RasterImage& FrameLabeler::Impl::RenderInstances(const View& view,
+                                                       const std::vector<PixelWindow>& windows,
+                                                       const DepthCheck* depth_check,
+                                                       FrameLabels* out,
+                                                       std::vector<Bounds>* visible) const {
+  const int w = view.camera.width, h = view.camera.height;
+  RasterImage& image = scene_image.local();
   if (image.width != w || image.height != h) image.Reset(w, h);
-  std::vector<Bounds> visible(num_boxes);
-  // Colour pixel -> nearest depth pixel, per column and per row.
-  std::vector<int> depth_col, depth_row;
-  if (depth_check) {
-    const PinholeCamera& d = depth_check->camera;
-    SL_CHECK(depth_check->depth_m.type() == CV_32FC1 && depth_check->depth_m.cols == d.width &&
-             depth_check->depth_m.rows == d.height);
-    for (int col = 0; col < w; ++col)
-      depth_col.push_back(
-          static_cast<int>(std::lround((col - camera.cx) / camera.fx * d.fx + d.cx)));
-    for (int row = 0; row < h; ++row)
-      depth_row.push_back(
-          static_cast<int>(std::lround((row - camera.cy) / camera.fy * d.fy + d.cy)));
-  }
-  auto measured_in_front = [&](int col, int row, float z) {
-    const int dc = depth_col[col], dr = depth_row[row];
-    if (dc < 0 || dr < 0 || dc >= depth_check->camera.width || dr >= depth_check->camera.height)
-      return false;
-    const float measured = depth_check->depth_m.at<float>(dr, dc);
-    return measured > 0 && measured < z - depth_check->tolerance_m;
-  };
+  std::unique_ptr<DepthLookup> lookup;
+  if (depth_check) lookup = std::make_unique<DepthLookup>(*depth_check, view.camera);
   for (const PixelWindow& win : windows) image.Clear(win);
-  m.scene->Render(camera, world_from_camera, &image, windows);
+  scene->Render(view.camera, view.world_from_camera, &image, windows);
   for (const PixelWindow& win : windows) {
     for (int row = win.row0; row < win.row1; ++row) {
-      uint16_t* dst = out.instance.ptr<uint16_t>(row);
-      float* depth = output_depth ? out.depth.ptr<float>(row) : nullptr;
+      uint16_t* dst = out->instance.ptr<uint16_t>(row);
+      float* depth = out->depth.empty() ? nullptr : out->depth.ptr<float>(row);
       const size_t base = image.Index(row, 0);
       for (int col = win.col0; col < win.col1; ++col) {
         if (depth && image.inv_depth[base + col] > 0)
@@ -249,96 +289,107 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
         const int k = image.triangle[base + col];  // the owner (SetTriangleValues)
         if (k < 0) continue;
         const float z = 1.0f / image.inv_depth[base + col];
-        if (!m.tests[k].Contains(point(camera, col, row, z))) continue;
-        if (depth_check && measured_in_front(col, row, z)) continue;
+        if (!tests[k].Contains(view.Point(view.camera, col, row, z))) continue;
+        if (lookup && lookup->MeasuredInFront(col, row, z)) continue;
         dst[col] = static_cast<uint16_t>(k + 1);
-        visible[k].Add(col, row);
+        (*visible)[k].Add(col, row);
       }
     }
   }
+  return image;
+}
 
-  // 2. Per visible box: its own geometry alone (amodal), truncation, the 3D box.
-  for (int k = 0; k < num_boxes; ++k) {
-    if (visible[k].count == 0) continue;
-    const BoxAnnotation& a = m.boxes[k];
-    BoxLabel label;
-    label.instance = k;
-    label.class_id = a.class_id;
-    label.visible_pixels = visible[k].count;
-    label.visible_box = visible[k].Box();
-    label.camera_from_box = camera_from_world * a.box.WorldFromBox();
-    label.dimensions = a.box.dimensions;
-    const auto corners = a.box.Corners();
-    for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3d q = camera_from_world * corners[c];
-      label.corner_depths[c] = q.z();
-      label.corners[c] =
-          q.z() > 1e-6 ? camera.Project(q) : Eigen::Vector2d(std::nan(""), std::nan(""));
+// The box's own triangles alone, rendered into an image of its window only: its amodal mask.
+Bounds FrameLabeler::Impl::AmodalBounds(const View& view, int k, const PixelWindow& window) const {
+  Bounds amodal;
+  if (!parts[k] || window.col1 <= window.col0 || window.row1 <= window.row0) return amodal;
+  PinholeCamera sub = view.camera;
+  sub.width = window.col1 - window.col0;
+  sub.height = window.row1 - window.row0;
+  sub.cx -= window.col0;
+  sub.cy -= window.row0;
+  RasterImage& part = part_image.local();
+  part.Reset(sub.width, sub.height);
+  parts[k]->Render(sub, view.world_from_camera, &part);
+  for (int row = 0; row < sub.height; ++row) {
+    for (int col = 0; col < sub.width; ++col) {
+      const size_t i = part.Index(row, col);
+      if (part.triangle[i] < 0) continue;
+      if (tests[k].Contains(view.Point(sub, col, row, 1.0 / part.inv_depth[i])))
+        amodal.Add(col + window.col0, row + window.row0);
     }
-    const PixelWindow& window = box_window[k];
-    for (const Eigen::Vector3d& v : m.in_box_vertices[k]) {
-      const Eigen::Vector3d q = camera_from_world * v;
-      if (q.z() <= 1e-6) {
-        label.truncated = true;
-        break;
-      }
-      const Eigen::Vector2d uv = camera.Project(q);
-      if (uv.x() < -0.5 || uv.y() < -0.5 || uv.x() >= w - 0.5 || uv.y() >= h - 0.5) {
-        label.truncated = true;
-        break;
-      }
-    }
-    // Render the box's own triangles alone into an image of the window only.
-    Bounds amodal;
-    if (m.parts[k] && window.col1 > window.col0 && window.row1 > window.row0) {
-      PinholeCamera sub = camera;
-      sub.width = window.col1 - window.col0;
-      sub.height = window.row1 - window.row0;
-      sub.cx -= window.col0;
-      sub.cy -= window.row0;
-      RasterImage& part = m.part_image.local();
-      part.Reset(sub.width, sub.height);
-      m.parts[k]->Render(sub, world_from_camera, &part);
-      for (int row = 0; row < sub.height; ++row) {
-        for (int col = 0; col < sub.width; ++col) {
-          const size_t i = part.Index(row, col);
-          if (part.triangle[i] < 0) continue;
-          if (m.tests[k].Contains(point(sub, col, row, 1.0 / part.inv_depth[i])))
-            amodal.Add(col + window.col0, row + window.row0);
-        }
-      }
-    }
-    label.amodal_pixels = std::max(amodal.count, label.visible_pixels);
-    label.amodal_box = amodal.count > 0 ? amodal.Box() : label.visible_box;
-    label.visible_fraction = double(label.visible_pixels) / double(label.amodal_pixels);
-    out.boxes.push_back(label);
   }
+  return amodal;
+}
 
-  // 3. Keypoints, hidden when the rendered surface at their pixel is in front of them.
-  for (int i = 0; i < static_cast<int>(m.keypoints.size()); ++i) {
-    const KeypointAnnotation& kp = m.keypoints[i];
+// A visible box: its 2D boxes and fraction from its own geometry alone (amodal), truncation,
+// the 3D box in the camera frame.
+BoxLabel FrameLabeler::Impl::LabelBox(const View& view, int k, const Bounds& visible,
+                                      const PixelWindow& window) const {
+  const int w = view.camera.width, h = view.camera.height;
+  const BoxAnnotation& a = boxes[k];
+  BoxLabel label;
+  label.instance = k;
+  label.class_id = a.class_id;
+  label.visible_pixels = visible.count;
+  label.visible_box = visible.Box();
+  label.camera_from_box = view.camera_from_world * a.box.WorldFromBox();
+  label.dimensions = a.box.dimensions;
+  const auto corners = a.box.Corners();
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d q = view.camera_from_world * corners[c];
+    label.corner_depths[c] = q.z();
+    label.corners[c] =
+        q.z() > 1e-6 ? view.camera.Project(q) : Eigen::Vector2d(std::nan(""), std::nan(""));
+  }
+  for (const Eigen::Vector3d& v : in_box_vertices[k]) {
+    const Eigen::Vector3d q = view.camera_from_world * v;
+    const Eigen::Vector2d uv = q.z() > 1e-6 ? view.camera.Project(q) : Eigen::Vector2d(-1, -1);
+    if (uv.x() < -0.5 || uv.y() < -0.5 || uv.x() >= w - 0.5 || uv.y() >= h - 0.5) {
+      label.truncated = true;
+      break;
+    }
+  }
+  const Bounds amodal = AmodalBounds(view, k, window);
+  label.amodal_pixels = std::max(amodal.count, label.visible_pixels);
+  label.amodal_box = amodal.count > 0 ? amodal.Box() : label.visible_box;
+  label.visible_fraction = double(label.visible_pixels) / double(label.amodal_pixels);
+  return label;
+}
+
+// Keypoints, hidden when the rendered surface at their pixel is in front of them.
+std::vector<KeypointLabel> FrameLabeler::Impl::LabelKeypoints(
+    const View& view, const std::vector<Eigen::Vector3d>& keypoint_camera, const RasterImage& image,
+    double tolerance_m) const {
+  const int w = view.camera.width, h = view.camera.height;
+  std::vector<KeypointLabel> out;
+  for (int i = 0; i < static_cast<int>(keypoints.size()); ++i) {
     KeypointLabel label;
     label.index = i;
-    label.class_id = kp.class_id;
+    label.class_id = keypoints[i].class_id;
     const Eigen::Vector3d& q = keypoint_camera[i];
     label.depth = q.z();
     if (q.z() > 1e-6) {
-      label.pixel = camera.Project(q);
+      label.pixel = view.camera.Project(q);
       label.in_image = label.pixel.x() >= -0.5 && label.pixel.y() >= -0.5 &&
                        label.pixel.x() < w - 0.5 && label.pixel.y() < h - 0.5;
       if (label.in_image) {
         const int col = std::clamp(static_cast<int>(std::lround(label.pixel.x())), 0, w - 1);
         const int row = std::clamp(static_cast<int>(std::lround(label.pixel.y())), 0, h - 1);
         const float z = image.Depth(image.Index(row, col));
-        label.visible = z <= 0 || z >= q.z() - keypoint_tolerance_m;
+        label.visible = z <= 0 || z >= q.z() - tolerance_m;
       }
     }
-    out.keypoints.push_back(label);
+    out.push_back(label);
   }
+  return out;
+}
 
-  // 4. Rectangles: their four corners.
-  for (int i = 0; i < static_cast<int>(m.rectangles.size()); ++i) {
-    const RectangleAnnotation& r = m.rectangles[i];
+// Rectangles: their four corners, when all are in front of the camera.
+std::vector<RectangleLabel> FrameLabeler::Impl::LabelRectangles(const View& view) const {
+  std::vector<RectangleLabel> out;
+  for (int i = 0; i < static_cast<int>(rectangles.size()); ++i) {
+    const RectangleAnnotation& r = rectangles[i];
     RectangleLabel label;
     label.index = i;
     label.class_id = r.class_id;
@@ -348,15 +399,36 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
       const Eigen::Vector3d world =
           r.center +
           r.rotation * Eigen::Vector3d(sx[c] * r.size.x() / 2, sy[c] * r.size.y() / 2, 0);
-      const Eigen::Vector3d q = camera_from_world * world;
+      const Eigen::Vector3d q = view.camera_from_world * world;
       if (q.z() <= 1e-6) {
         label.in_front = false;
         break;
       }
-      label.corners[c] = camera.Project(q);
+      label.corners[c] = view.camera.Project(q);
     }
-    if (label.in_front) out.rectangles.push_back(label);
+    if (label.in_front) out.push_back(label);
   }
+  return out;
+}
+
+FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& world_from_camera,
+                                const DepthCheck* depth_check) const {
+  const Impl& m = *impl_;
+  const Impl::View view(camera, world_from_camera);
+  FrameLabels out;
+  out.instance = cv::Mat::zeros(camera.height, camera.width, CV_16UC1);
+  if (output_depth) out.depth = cv::Mat::zeros(camera.height, camera.width, CV_32FC1);
+  std::vector<PixelWindow> box_window;
+  std::vector<Eigen::Vector3d> keypoint_camera;
+  const std::vector<PixelWindow> windows =
+      m.LabelWindows(view, output_depth, &box_window, &keypoint_camera);
+  std::vector<Bounds> visible(m.boxes.size());
+  const RasterImage& image = m.RenderInstances(view, windows, depth_check, &out, &visible);
+  for (size_t k = 0; k < m.boxes.size(); ++k)
+    if (visible[k].count > 0)
+      out.boxes.push_back(m.LabelBox(view, static_cast<int>(k), visible[k], box_window[k]));
+  out.keypoints = m.LabelKeypoints(view, keypoint_camera, image, keypoint_tolerance_m);
+  out.rectangles = m.LabelRectangles(view);
   return out;
 }
 

@@ -66,59 +66,105 @@ struct PairJob {
   std::string reason;
 };
 
-}  // namespace
+// EstimatePoses as its steps, after COLMAP's IncrementalMapper: keyframes (from the odometry, or
+// by tracking), loop candidates (proximity, appearance), registration of every pair, one pose
+// graph solved and pruned, every frame placed.
+class Mapper {
+ public:
+  Mapper(const SceneFrames& frames, const MappingOptions& options)
+      : frames_(frames), options_(options), records_(frames.records()), n_(frames.size()) {}
 
-MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& options) {
-  const int n = frames.size();
-  MappingResult out;
-  out.world_from_camera.resize(n);
-  out.dropped_reason.assign(n, "");
-  for (int i = 0; i < n; ++i) out.world_from_camera[i] = frames.records()[i].world_from_camera;
-
-  PoseMode mode = options.mode;
-  const PoseSource source = frames.info().pose_source;
-  if (mode == PoseMode::kAuto) {
-    mode = source == PoseSource::kOdometry ? PoseMode::kRefine
-           : source == PoseSource::kNone   ? PoseMode::kSlam
-                                           : PoseMode::kKeep;
+  MappingResult Run() {
+    InitialPoses();
+    if (!ChooseMode()) return std::move(out_);
+    if (mode_ == PoseMode::kRefine) {
+      PickOdometryKeyframes();
+    } else {
+      TrackFrames();
+    }
+    out_.keyframes = kf_;
+    if (kf_.empty()) {
+      throw InputError(frames_.layout().DepthDir().string(), "",
+                       "expected frames with valid depth, found none usable");
+    }
+    const auto t_reg = Clock::now();
+    AddProximityCandidates();
+    ComputeKeyframeFeatures();
+    AddAppearanceCandidates();
+    RegisterPairs();
+    out_.seconds_registration = Since(t_reg);
+    const auto t_graph = Clock::now();
+    BuildPoseGraph();
+    SolveAndPrune();
+    out_.seconds_graph = Since(t_graph);
+    ReportEdges();
+    PlaceFrames();
+    out_.keyframe_frames = std::move(kf_frames_);
+    return std::move(out_);
   }
-  if (mode == PoseMode::kRefine && source == PoseSource::kNone) {
-    throw InputError(frames.layout().FramesCsv().string(), "",
-                     "--poses refine needs poses in frames.csv, but the scene was imported "
-                     "without them (use --poses slam)");
+
+ private:
+  int NumKeyframes() const { return static_cast<int>(kf_.size()); }
+
+  void InitialPoses() {
+    out_.world_from_camera.resize(n_);
+    out_.dropped_reason.assign(n_, "");
+    for (int i = 0; i < n_; ++i) out_.world_from_camera[i] = records_[i].world_from_camera;
+    prior_ = out_.world_from_camera;
+    anchor_.assign(n_, -1);
+    anchor_from_frame_.resize(n_);
   }
-  out.mode = mode;
-  const bool color_registered = frames.info().extra.value("depth_color_registered", true);
-  const bool hybrid = frames.has_color() && !options.geometric_only && color_registered;
-  out.method = hybrid ? RegistrationMethod::kHybrid : RegistrationMethod::kGeometric;
-  if (mode == PoseMode::kKeep) return out;
 
-  RegistrationOptions reg = options.registration;
-  reg.method = out.method;
-  const std::vector<FrameRecord>& records = frames.records();
-  auto motion_exceeds = [&](const Rigid3d& a, const Rigid3d& b) {
-    return (a.translation - b.translation).norm() > options.keyframe_translation_m ||
-           RotationAngle(a.rotation, b.rotation) > options.keyframe_rotation_deg * kDeg;
-  };
+  // Auto: refine device odometry, track when the scene has no poses, keep ground truth. Returns
+  // false when the poses are kept as they are.
+  bool ChooseMode() {
+    mode_ = options_.mode;
+    const PoseSource source = frames_.info().pose_source;
+    if (mode_ == PoseMode::kAuto) {
+      mode_ = source == PoseSource::kOdometry ? PoseMode::kRefine
+              : source == PoseSource::kNone   ? PoseMode::kSlam
+                                              : PoseMode::kKeep;
+    }
+    if (mode_ == PoseMode::kRefine && source == PoseSource::kNone) {
+      throw InputError(frames_.layout().FramesCsv().string(), "",
+                       "--poses refine needs poses in frames.csv, but the scene was imported "
+                       "without them (use --poses slam)");
+    }
+    out_.mode = mode_;
+    const bool color_registered = frames_.info().extra.value("depth_color_registered", true);
+    hybrid_ = frames_.has_color() && !options_.geometric_only && color_registered;
+    out_.method = hybrid_ ? RegistrationMethod::kHybrid : RegistrationMethod::kGeometric;
+    reg_ = options_.registration;
+    reg_.method = out_.method;
+    can_use_features_ = options_.use_features && hybrid_;
+    return mode_ != PoseMode::kKeep;
+  }
 
-  // Keyframe number -> frame position, their working frames and prepared registration frames.
-  std::vector<int> kf;
-  std::vector<RgbdFrame> kf_frames;
-  std::vector<std::unique_ptr<RegistrationFrame>> kf_reg;
-  // For tracked (slam) mode: each frame's keyframe and pose relative to it.
-  std::vector<int> anchor(n, -1);
-  std::vector<Rigid3d> anchor_from_frame(n);
-  std::vector<Rigid3d> prior = out.world_from_camera;  // the graph's initial keyframe poses
-  std::vector<PairJob> jobs;
+  bool MotionExceeds(const Rigid3d& a, const Rigid3d& b) const {
+    return (a.translation - b.translation).norm() > options_.keyframe_translation_m ||
+           RotationAngle(a.rotation, b.rotation) > options_.keyframe_rotation_deg * kDeg;
+  }
 
-  auto t_load = Clock::now();
-  if (mode == PoseMode::kRefine) {
-    // Keyframes by the odometry's motion.
+  bool Acceptable(const RegistrationResult& r) const {
+    return r.converged && r.stats.fitness >= options_.min_fitness &&
+           r.stats.overlap >= options_.min_overlap && r.stats.rmse <= options_.max_rmse_m;
+  }
+
+  void AddKeyframe(int i, const RgbdFrame& frame, std::unique_ptr<RegistrationFrame> reg_frame) {
+    kf_.push_back(i);
+    kf_frames_.push_back(frame);
+    kf_reg_.push_back(std::move(reg_frame));
+  }
+
+  // Refine: keyframes every keyframe_translation_m / keyframe_rotation_deg of odometry motion
+  // (and at most keyframe_max_gap apart), loaded in parallel, each registered to the previous.
+  void PickOdometryKeyframes() {
+    const auto t_load = Clock::now();
     int last = -1;
     std::vector<int> picked;
-    for (int i = 0; i < n; ++i) {
-      if (last < 0 || i - last >= options.keyframe_max_gap ||
-          motion_exceeds(records[last].world_from_camera, records[i].world_from_camera)) {
+    for (int i = 0; i < n_; ++i) {
+      if (last < 0 || i - last >= options_.keyframe_max_gap ||
+          MotionExceeds(records_[last].world_from_camera, records_[i].world_from_camera)) {
         picked.push_back(i);
         last = i;
       }
@@ -126,151 +172,150 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
     std::vector<RgbdFrame> loaded(picked.size());
     Progress progress("load keyframes", static_cast<long long>(picked.size()));
     tbb::parallel_for(size_t{0}, picked.size(), [&](size_t k) {
-      loaded[k] = frames.LoadWorking(picked[k], hybrid);
+      loaded[k] = frames_.LoadWorking(picked[k], hybrid_);
       progress.Advance();
     });
     progress.Finish();
     for (size_t k = 0; k < picked.size(); ++k) {
       if (ValidFraction(loaded[k].depth) < 0.05) {
-        out.dropped_reason[picked[k]] = "too little valid depth";
+        out_.dropped_reason[picked[k]] = "too little valid depth";
         continue;
       }
-      kf.push_back(picked[k]);
-      kf_frames.push_back(std::move(loaded[k]));
+      kf_.push_back(picked[k]);
+      kf_frames_.push_back(std::move(loaded[k]));
     }
-    out.seconds_load = Since(t_load);
-    kf_reg.resize(kf.size());
-    tbb::parallel_for(size_t{0}, kf.size(), [&](size_t k) {
-      kf_reg[k] = std::make_unique<RegistrationFrame>(kf_frames[k], reg);
+    out_.seconds_load = Since(t_load);
+    kf_reg_.resize(kf_.size());
+    tbb::parallel_for(size_t{0}, kf_.size(), [&](size_t k) {
+      kf_reg_[k] = std::make_unique<RegistrationFrame>(kf_frames_[k], reg_);
     });
-    for (size_t k = 1; k < kf.size(); ++k) {
+    for (size_t k = 1; k < kf_.size(); ++k) {
       PairJob job;
       job.a = static_cast<int>(k - 1);
       job.b = static_cast<int>(k);
       job.kind = "sequential";
-      job.init = records[kf[k]].world_from_camera.Inverse() * records[kf[k - 1]].world_from_camera;
-      jobs.push_back(job);
+      job.init =
+          records_[kf_[k]].world_from_camera.Inverse() * records_[kf_[k - 1]].world_from_camera;
+      jobs_.push_back(job);
     }
-  } else {
-    // Tracking: every frame against the current keyframe. Frames are loaded in parallel a chunk
-    // at a time and released once tracked (keyframes keep theirs), so memory stays bounded.
-    constexpr int kChunk = 64;
-    std::vector<RgbdFrame> loaded(n);
-    const auto t_track = Clock::now();
-    Progress progress("track", n);
-    Rigid3d kf_from_previous;
-    int lost_in_a_row = 0;
-    for (int i = 0; i < n; ++i, progress.Advance()) {
-      if (i % kChunk == 0) {
-        const auto t_chunk = Clock::now();
-        tbb::parallel_for(i, std::min(n, i + kChunk),
-                          [&](int j) { loaded[j] = frames.LoadWorking(j, hybrid); });
-        out.seconds_load += Since(t_chunk);
-      }
-      struct Release {
-        RgbdFrame& frame;
-        ~Release() { frame = RgbdFrame(); }
-      } release{loaded[i]};
-      if (ValidFraction(loaded[i].depth) < 0.05) {
-        out.dropped_reason[i] = "too little valid depth";
-        continue;
-      }
-      auto frame = std::make_unique<RegistrationFrame>(loaded[i], reg);
-      if (kf.empty()) {
-        kf.push_back(i);
-        kf_frames.push_back(loaded[i]);
-        anchor[i] = 0;
-        kf_reg.push_back(std::move(frame));
-        continue;
-      }
-      const int k = static_cast<int>(kf.size()) - 1;
-      RegistrationResult r = Register(*frame, *kf_reg[k], kf_from_previous, reg);
-      bool ok = r.converged && r.stats.fitness >= options.min_fitness &&
-                r.stats.overlap >= options.min_overlap && r.stats.rmse <= options.max_rmse_m;
-      if (!ok) {
-        r = Register(*frame, *kf_reg[k], Rigid3d(), reg);
-        ok = r.converged && r.stats.fitness >= options.min_fitness &&
-             r.stats.overlap >= options.min_overlap && r.stats.rmse <= options.max_rmse_m;
-      }
-      if (!ok) {
-        out.dropped_reason[i] = "tracking failed";
-        if (++lost_in_a_row >= 5) {
-          // Start over from this frame as a new keyframe placed at the last known pose; the pose
-          // graph's loop closures may reconnect it.
-          kf.push_back(i);
-          kf_frames.push_back(loaded[i]);
-          kf_reg.push_back(std::move(frame));
-          prior[i] = prior[kf[k]] * kf_from_previous;
-          anchor[i] = static_cast<int>(kf.size()) - 1;
-          out.dropped_reason[i].clear();
-          kf_from_previous = Rigid3d();
-          lost_in_a_row = 0;
-          LogWarning("tracking lost at frame " + frames.stem(i) + "; restarted there");
-        }
-        continue;
-      }
-      lost_in_a_row = 0;
-      const Rigid3d kf_from_frame = r.target_from_source;
-      const bool new_kf = kf_from_frame.translation.norm() > options.keyframe_translation_m ||
-                          RotationAngle(kf_from_frame.rotation, Eigen::Quaterniond::Identity()) >
-                              options.keyframe_rotation_deg * kDeg ||
-                          r.stats.overlap < 0.6 || i - kf[k] >= options.keyframe_max_gap;
-      if (new_kf) {
-        kf.push_back(i);
-        kf_frames.push_back(loaded[i]);
-        kf_reg.push_back(std::move(frame));
-        prior[i] = prior[kf[k]] * kf_from_frame;
-        anchor[i] = static_cast<int>(kf.size()) - 1;
-        PairJob job;
-        job.a = k;
-        job.b = k + 1;
-        job.kind = "sequential";
-        job.init = kf_from_frame.Inverse();
-        // Registered already (as frame -> keyframe); store it in the a -> b direction.
-        job.result = r;
-        job.result.target_from_source = kf_from_frame.Inverse();
-        // Open3D's information is in the target frame of its own estimate (the old keyframe);
-        // the edge's target is the new keyframe: rotate the information into it.
-        Matrix6d adjoint = Matrix6d::Zero();
-        const Eigen::Matrix3d Rn = kf_from_frame.rotation.toRotationMatrix().transpose();
-        adjoint.topLeftCorner<3, 3>() = Rn;
-        adjoint.bottomRightCorner<3, 3>() = Rn;
-        job.result.information = adjoint * r.information * adjoint.transpose();
-        job.accepted = true;
-        jobs.push_back(job);
-        kf_from_previous = Rigid3d();
-      } else {
-        anchor[i] = k;
-        anchor_from_frame[i] = kf_from_frame;
-        prior[i] = prior[kf[k]] * kf_from_frame;
-        kf_from_previous = kf_from_frame;
-      }
-    }
-    progress.Finish();
-    out.seconds_tracking = Since(t_track) - out.seconds_load;
-  }
-  const int num_kf = static_cast<int>(kf.size());
-  out.keyframes = kf;
-  if (num_kf == 0) {
-    throw InputError(frames.layout().DepthDir().string(), "",
-                     "expected frames with valid depth, found none usable");
   }
 
-  // Loop closure candidates: earlier keyframes that the prior says overlap this one.
-  const auto t_reg = Clock::now();
-  if (options.loop_closure && num_kf > 2) {
+  // Slam: every frame against the current keyframe. Frames are loaded in parallel a chunk at a
+  // time and released once tracked (keyframes keep theirs), so memory stays bounded.
+  void TrackFrames() {
+    constexpr int kChunk = 64;
+    std::vector<RgbdFrame> loaded(n_);
+    const auto t_track = Clock::now();
+    Progress progress("track", n_);
+    for (int i = 0; i < n_; ++i, progress.Advance()) {
+      if (i % kChunk == 0) {
+        const auto t_chunk = Clock::now();
+        tbb::parallel_for(i, std::min(n_, i + kChunk),
+                          [&](int j) { loaded[j] = frames_.LoadWorking(j, hybrid_); });
+        out_.seconds_load += Since(t_chunk);
+      }
+      TrackFrame(i, loaded[i]);
+      loaded[i] = RgbdFrame();
+    }
+    progress.Finish();
+    out_.seconds_tracking = Since(t_track) - out_.seconds_load;
+  }
+
+  void TrackFrame(int i, const RgbdFrame& frame_in) {
+    if (ValidFraction(frame_in.depth) < 0.05) {
+      out_.dropped_reason[i] = "too little valid depth";
+      return;
+    }
+    auto frame = std::make_unique<RegistrationFrame>(frame_in, reg_);
+    if (kf_.empty()) {
+      AddKeyframe(i, frame_in, std::move(frame));
+      anchor_[i] = 0;
+      return;
+    }
+    const int k = NumKeyframes() - 1;
+    RegistrationResult r = Register(*frame, *kf_reg_[k], kf_from_previous_, reg_);
+    bool ok = Acceptable(r);
+    if (!ok) {
+      r = Register(*frame, *kf_reg_[k], Rigid3d(), reg_);
+      ok = Acceptable(r);
+    }
+    if (!ok) {
+      LoseTrack(i, frame_in, std::move(frame), k);
+      return;
+    }
+    lost_in_a_row_ = 0;
+    const Rigid3d kf_from_frame = r.target_from_source;
+    const bool new_kf = kf_from_frame.translation.norm() > options_.keyframe_translation_m ||
+                        RotationAngle(kf_from_frame.rotation, Eigen::Quaterniond::Identity()) >
+                            options_.keyframe_rotation_deg * kDeg ||
+                        r.stats.overlap < 0.6 || i - kf_[k] >= options_.keyframe_max_gap;
+    if (new_kf) {
+      AddKeyframe(i, frame_in, std::move(frame));
+      prior_[i] = prior_[kf_[k]] * kf_from_frame;
+      anchor_[i] = NumKeyframes() - 1;
+      jobs_.push_back(TrackedKeyframePair(k, kf_from_frame, r));
+      kf_from_previous_ = Rigid3d();
+    } else {
+      anchor_[i] = k;
+      anchor_from_frame_[i] = kf_from_frame;
+      prior_[i] = prior_[kf_[k]] * kf_from_frame;
+      kf_from_previous_ = kf_from_frame;
+    }
+  }
+
+  // A frame tracking failed on; after 5 in a row, start over from this frame as a new keyframe
+  // placed at the last known pose (the pose graph's loop closures may reconnect it).
+  void LoseTrack(int i, const RgbdFrame& frame_in, std::unique_ptr<RegistrationFrame> frame,
+                 int k) {
+    out_.dropped_reason[i] = "tracking failed";
+    if (++lost_in_a_row_ < 5) return;
+    AddKeyframe(i, frame_in, std::move(frame));
+    prior_[i] = prior_[kf_[k]] * kf_from_previous_;
+    anchor_[i] = NumKeyframes() - 1;
+    out_.dropped_reason[i].clear();
+    kf_from_previous_ = Rigid3d();
+    lost_in_a_row_ = 0;
+    LogWarning("tracking lost at frame " + frames_.stem(i) + "; restarted there");
+  }
+
+  // The sequential edge k -> k + 1 of a new keyframe, registered already (as frame -> keyframe):
+  // stored in the a -> b direction.
+  static PairJob TrackedKeyframePair(int k, const Rigid3d& kf_from_frame,
+                                     const RegistrationResult& r) {
+    PairJob job;
+    job.a = k;
+    job.b = k + 1;
+    job.kind = "sequential";
+    job.init = kf_from_frame.Inverse();
+    job.result = r;
+    job.result.target_from_source = kf_from_frame.Inverse();
+    // Open3D's information is in the target frame of its own estimate (the old keyframe); the
+    // edge's target is the new keyframe: rotate the information into it.
+    Matrix6d adjoint = Matrix6d::Zero();
+    const Eigen::Matrix3d Rn = kf_from_frame.rotation.toRotationMatrix().transpose();
+    adjoint.topLeftCorner<3, 3>() = Rn;
+    adjoint.bottomRightCorner<3, 3>() = Rn;
+    job.result.information = adjoint * r.information * adjoint.transpose();
+    job.accepted = true;
+    return job;
+  }
+
+  // Loop closure candidates: earlier keyframes that the prior says overlap this one, the oldest
+  // first (the longest loops), spread apart.
+  void AddProximityCandidates() {
+    const int num_kf = NumKeyframes();
+    if (!options_.loop_closure || num_kf <= 2) return;
     for (int b = 2; b < num_kf; ++b) {
       std::vector<std::pair<int, double>> scored;
       for (int a = 0; a + 1 < b; ++a) {
-        const Rigid3d guess = prior[kf[b]].Inverse() * prior[kf[a]];
-        const AlignmentStats s = MeasureAlignment(kf_frames[a], kf_frames[b], guess, 0.1, 8);
-        if (s.overlap * s.fitness >= options.min_candidate_overlap)
+        const Rigid3d guess = prior_[kf_[b]].Inverse() * prior_[kf_[a]];
+        const AlignmentStats s = MeasureAlignment(kf_frames_[a], kf_frames_[b], guess, 0.1, 8);
+        if (s.overlap * s.fitness >= options_.min_candidate_overlap)
           scored.emplace_back(a, s.overlap);
       }
-      // Prefer the oldest (the longest loops), spread apart.
       std::vector<int> chosen;
       for (const auto& [a, score] : scored) {
-        if (static_cast<int>(chosen.size()) >= options.loop_candidates_per_keyframe) break;
+        if (static_cast<int>(chosen.size()) >= options_.loop_candidates_per_keyframe) break;
         if (a == b - 1) continue;
         bool near = false;
         for (int c : chosen) near = near || std::abs(c - a) < 3;
@@ -280,22 +325,28 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
         job.a = a;
         job.b = b;
         job.kind = "proximity";
-        job.init = prior[kf[b]].Inverse() * prior[kf[a]];
-        jobs.push_back(job);
+        job.init = prior_[kf_[b]].Inverse() * prior_[kf_[a]];
+        jobs_.push_back(job);
       }
     }
   }
-  std::vector<std::optional<Features>> features(num_kf);
-  const bool can_use_features = options.use_features && hybrid;
-  if (can_use_features) {
-    tbb::parallel_for(0, num_kf, [&](int k) { features[k] = ComputeFeatures(kf_frames[k]); });
+
+  void ComputeKeyframeFeatures() {
+    features_.resize(kf_.size());
+    if (!can_use_features_) return;
+    tbb::parallel_for(0, NumKeyframes(),
+                      [&](int k) { features_[k] = ComputeFeatures(kf_frames_[k]); });
   }
+
   // Appearance candidates when tracking from scratch: keyframes the tracked poses do not bring
   // together (they may have drifted) but whose ORB features match; their initial guess comes
   // from PnP on the matches. (Device odometry drifts too little for this to add loops.)
-  if (options.loop_closure && can_use_features && mode == PoseMode::kSlam && num_kf > 3) {
+  void AddAppearanceCandidates() {
+    const int num_kf = NumKeyframes();
+    if (!options_.loop_closure || !can_use_features_ || mode_ != PoseMode::kSlam || num_kf <= 3)
+      return;
     std::vector<std::vector<char>> paired(num_kf, std::vector<char>(num_kf, 0));
-    for (const PairJob& job : jobs) paired[job.a][job.b] = 1;
+    for (const PairJob& job : jobs_) paired[job.a][job.b] = 1;
     std::vector<std::pair<int, int>> pairs;
     for (int b = 3; b < num_kf; ++b)
       for (int a = 0; a + 3 <= b; ++a)
@@ -304,7 +355,7 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
     std::vector<int> matches(pairs.size(), 0);
     tbb::parallel_for(size_t{0}, pairs.size(), [&](size_t p) {
       const auto [a, b] = pairs[p];
-      guess[p] = FeaturePose(*features[a], *features[b], kf_frames[b].camera, &matches[p]);
+      guess[p] = FeaturePose(*features_[a], *features_[b], kf_frames_[b].camera, &matches[p]);
     });
     std::vector<int> per_kf(num_kf, 0);
     std::vector<size_t> order(pairs.size());
@@ -313,7 +364,7 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
               [&](size_t x, size_t y) { return matches[x] > matches[y]; });
     for (size_t p : order) {
       const auto [a, b] = pairs[p];
-      if (!guess[p] || matches[p] < options.min_appearance_matches) continue;
+      if (!guess[p] || matches[p] < options_.min_appearance_matches) continue;
       if (per_kf[b] >= 2) continue;
       ++per_kf[b];
       PairJob job;
@@ -321,171 +372,223 @@ MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& opt
       job.b = b;
       job.kind = "appearance";
       job.init = *guess[p];
-      jobs.push_back(job);
+      jobs_.push_back(job);
     }
   }
-  // Register all pairs that still need it, in parallel.
-  auto gate = [&](PairJob& job) {
+
+  // Why a registered pair is rejected, or empty: convergence, overlap, fitness, rmse, and
+  // agreement with the prior poses (for appearance pairs too: their PnP guess only seeds it).
+  std::string Gate(const PairJob& job) const {
     const RegistrationResult& r = job.result;
-    if (!r.converged) return std::string("did not converge");
-    if (r.stats.overlap < options.min_overlap) return std::string("too little overlap");
-    if (r.stats.fitness < options.min_fitness) return std::string("low fitness");
-    if (r.stats.rmse > options.max_rmse_m) return std::string("high rmse");
-    // Checked against the prior poses (for appearance pairs too: their PnP guess only seeds it).
-    const Rigid3d prior_rel = prior[kf[job.b]].Inverse() * prior[kf[job.a]];
+    if (!r.converged) return "did not converge";
+    if (r.stats.overlap < options_.min_overlap) return "too little overlap";
+    if (r.stats.fitness < options_.min_fitness) return "low fitness";
+    if (r.stats.rmse > options_.max_rmse_m) return "high rmse";
+    const Rigid3d prior_rel = prior_[kf_[job.b]].Inverse() * prior_[kf_[job.a]];
     const Rigid3d dev = prior_rel.Inverse() * r.target_from_source;
-    const double dist = (prior[kf[job.a]].translation - prior[kf[job.b]].translation).norm();
-    const double t_gate = mode == PoseMode::kRefine ? 0.04 + 0.04 * dist : 0.3 + 0.1 * dist;
-    const double r_gate = (mode == PoseMode::kRefine ? 3.0 + 2.0 * dist : 15.0) * kDeg;
+    const double dist = (prior_[kf_[job.a]].translation - prior_[kf_[job.b]].translation).norm();
+    const double t_gate = mode_ == PoseMode::kRefine ? 0.04 + 0.04 * dist : 0.3 + 0.1 * dist;
+    const double r_gate = (mode_ == PoseMode::kRefine ? 3.0 + 2.0 * dist : 15.0) * kDeg;
     if (dev.translation.norm() > t_gate ||
         RotationAngle(dev.rotation, Eigen::Quaterniond::Identity()) > r_gate)
-      return std::string("disagrees with the prior");
-    return std::string();
-  };
-  {
-    Progress progress("register", static_cast<long long>(jobs.size()), "pairs");
-    tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t j) {
-      PairJob& job = jobs[j];
-      if (job.accepted) {
-        progress.Advance();
-        return;
-      }
-      job.result = Register(*kf_reg[job.a], *kf_reg[job.b], job.init, reg);
-      job.reason = gate(job);
-      if (!job.reason.empty() && can_use_features) {
-        int matches = 0;
-        const auto guess =
-            FeaturePose(*features[job.a], *features[job.b], kf_frames[job.b].camera, &matches);
-        if (guess) {
-          PairJob retry = job;
-          retry.result = Register(*kf_reg[job.a], *kf_reg[job.b], *guess, reg);
-          retry.reason = gate(retry);
-          if (retry.reason.empty()) {
-            job = retry;
-            job.kind += "+features";
-          }
+      return "disagrees with the prior";
+    return "";
+  }
+
+  // One pair from its guess; when the gate rejects it, once more from an ORB + PnP guess.
+  void RegisterPair(PairJob* job) const {
+    job->result = Register(*kf_reg_[job->a], *kf_reg_[job->b], job->init, reg_);
+    job->reason = Gate(*job);
+    if (!job->reason.empty() && can_use_features_) {
+      int matches = 0;
+      const auto guess =
+          FeaturePose(*features_[job->a], *features_[job->b], kf_frames_[job->b].camera, &matches);
+      if (guess) {
+        PairJob retry = *job;
+        retry.result = Register(*kf_reg_[job->a], *kf_reg_[job->b], *guess, reg_);
+        retry.reason = Gate(retry);
+        if (retry.reason.empty()) {
+          *job = retry;
+          job->kind += "+features";
         }
       }
-      job.accepted = job.reason.empty();
+    }
+    job->accepted = job->reason.empty();
+  }
+
+  // All pairs that still need it, in parallel.
+  void RegisterPairs() {
+    Progress progress("register", static_cast<long long>(jobs_.size()), "pairs");
+    tbb::parallel_for(size_t{0}, jobs_.size(), [&](size_t j) {
+      if (!jobs_[j].accepted) RegisterPair(&jobs_[j]);
       progress.Advance();
     });
   }
-  out.seconds_registration = Since(t_reg);
 
-  // One pose graph over the keyframes.
-  const auto t_graph = Clock::now();
-  PoseGraph graph;
-  for (int k = 0; k < num_kf; ++k) graph.world_from_node.push_back(prior[kf[k]]);
-  graph.fixed_node = 0;
-  std::vector<int> edge_of_job(jobs.size(), -1);
-  if (mode == PoseMode::kRefine) {
+  // One pose graph over the keyframes: odometry edges and a gravity prior (refine), the
+  // accepted registrations (robust, except tracking's sequential backbone), keyframe 0 fixed.
+  void BuildPoseGraph() {
+    const int num_kf = NumKeyframes();
+    for (int k = 0; k < num_kf; ++k) graph_.world_from_node.push_back(prior_[kf_[k]]);
+    graph_.fixed_node = 0;
+    edge_of_job_.assign(jobs_.size(), -1);
+    if (mode_ == PoseMode::kRefine) AddOdometryEdges();
+    for (size_t j = 0; j < jobs_.size(); ++j) {
+      if (!jobs_[j].accepted) continue;
+      PoseGraphEdge e;
+      e.source = jobs_[j].a;
+      e.target = jobs_[j].b;
+      e.target_from_source = jobs_[j].result.target_from_source;
+      e.sqrt_information = SqrtInformationFromRegistration(jobs_[j].result.information,
+                                                           options_.registration_sigma_m);
+      e.robust = !(mode_ == PoseMode::kSlam && jobs_[j].kind == "sequential");
+      edge_of_job_[j] = static_cast<int>(graph_.edges.size());
+      graph_.edges.push_back(e);
+    }
+  }
+
+  void AddOdometryEdges() {
+    const int num_kf = NumKeyframes();
     for (int k = 1; k < num_kf; ++k) {
       PoseGraphEdge e;
       e.source = k - 1;
       e.target = k;
-      e.target_from_source = prior[kf[k]].Inverse() * prior[kf[k - 1]];
+      e.target_from_source = prior_[kf_[k]].Inverse() * prior_[kf_[k - 1]];
       const double d = e.target_from_source.translation.norm();
       e.sqrt_information = SqrtInformationFromSigmas(
-          (options.odometry_sigma_deg + options.odometry_sigma_deg_per_m * d) * kDeg,
-          options.odometry_sigma_m + options.odometry_sigma_per_m * d);
-      graph.edges.push_back(e);
+          (options_.odometry_sigma_deg + options_.odometry_sigma_deg_per_m * d) * kDeg,
+          options_.odometry_sigma_m + options_.odometry_sigma_per_m * d);
+      graph_.edges.push_back(e);
     }
-    if (frames.info().gravity_aligned) {
-      graph.gravity_sigma_rad = options.gravity_sigma_deg * kDeg;
+    if (frames_.info().gravity_aligned) {
+      graph_.gravity_sigma_rad = options_.gravity_sigma_deg * kDeg;
       for (int k = 0; k < num_kf; ++k)
-        graph.up_in_camera.push_back(prior[kf[k]].rotation.conjugate() * graph.world_up);
+        graph_.up_in_camera.push_back(prior_[kf_[k]].rotation.conjugate() * graph_.world_up);
     }
   }
-  for (size_t j = 0; j < jobs.size(); ++j) {
-    if (!jobs[j].accepted) continue;
-    PoseGraphEdge e;
-    e.source = jobs[j].a;
-    e.target = jobs[j].b;
-    e.target_from_source = jobs[j].result.target_from_source;
-    e.sqrt_information =
-        SqrtInformationFromRegistration(jobs[j].result.information, options.registration_sigma_m);
-    // In tracking mode the sequential edges are the backbone; everything else may be wrong.
-    e.robust = !(mode == PoseMode::kSlam && jobs[j].kind == "sequential");
-    edge_of_job[j] = static_cast<int>(graph.edges.size());
-    graph.edges.push_back(e);
-  }
-  PoseGraphSummary summary = OptimizePoseGraph(&graph);
-  // Drop robust edges the solution does not support, then solve again.
-  constexpr double kChi2Gate = 40.0;
-  bool pruned = false;
-  for (size_t j = 0; j < jobs.size(); ++j) {
-    const int e = edge_of_job[j];
-    if (e < 0 || !graph.edges[e].robust) continue;
-    if (summary.edge_chi2[e] > kChi2Gate) {
-      graph.edges[e].active = false;
-      jobs[j].accepted = false;
-      jobs[j].reason = "inconsistent with the pose graph";
-      pruned = true;
+
+  // Solves; drops robust edges the solution does not support, then solves again.
+  void SolveAndPrune() {
+    summary_ = OptimizePoseGraph(&graph_);
+    constexpr double kChi2Gate = 40.0;
+    bool pruned = false;
+    for (size_t j = 0; j < jobs_.size(); ++j) {
+      const int e = edge_of_job_[j];
+      if (e < 0 || !graph_.edges[e].robust) continue;
+      if (summary_.edge_chi2[e] > kChi2Gate) {
+        graph_.edges[e].active = false;
+        jobs_[j].accepted = false;
+        jobs_[j].reason = "inconsistent with the pose graph";
+        pruned = true;
+      }
+    }
+    if (pruned) {
+      for (int k = 0; k < NumKeyframes(); ++k) graph_.world_from_node[k] = prior_[kf_[k]];
+      summary_ = OptimizePoseGraph(&graph_);
     }
   }
-  if (pruned) {
-    for (int k = 0; k < num_kf; ++k) graph.world_from_node[k] = prior[kf[k]];
-    summary = OptimizePoseGraph(&graph);
-  }
-  out.seconds_graph = Since(t_graph);
 
-  for (size_t j = 0; j < jobs.size(); ++j) {
-    MappingEdge e;
-    e.source_frame = kf[jobs[j].a];
-    e.target_frame = kf[jobs[j].b];
-    e.kind = jobs[j].kind;
-    e.accepted = jobs[j].accepted;
-    e.reason = jobs[j].reason;
-    e.fitness = jobs[j].result.stats.fitness;
-    e.overlap = jobs[j].result.stats.overlap;
-    e.rmse = jobs[j].result.stats.rmse;
-    e.chi2 = edge_of_job[j] >= 0 ? summary.edge_chi2[edge_of_job[j]] : 0.0;
-    if (e.kind != "sequential") (e.accepted ? out.loops_accepted : out.loops_rejected)++;
-    out.edges.push_back(e);
+  void ReportEdges() {
+    for (size_t j = 0; j < jobs_.size(); ++j) {
+      MappingEdge e;
+      e.source_frame = kf_[jobs_[j].a];
+      e.target_frame = kf_[jobs_[j].b];
+      e.kind = jobs_[j].kind;
+      e.accepted = jobs_[j].accepted;
+      e.reason = jobs_[j].reason;
+      e.fitness = jobs_[j].result.stats.fitness;
+      e.overlap = jobs_[j].result.stats.overlap;
+      e.rmse = jobs_[j].result.stats.rmse;
+      e.chi2 = edge_of_job_[j] >= 0 ? summary_.edge_chi2[edge_of_job_[j]] : 0.0;
+      if (e.kind != "sequential") (e.accepted ? out_.loops_accepted : out_.loops_rejected)++;
+      out_.edges.push_back(e);
+    }
   }
 
-  // Place every frame.
-  std::vector<Rigid3d> refined_kf = graph.world_from_node;
-  if (mode == PoseMode::kRefine) {
-    // Non-keyframes: their odometry, corrected by the interpolated keyframe corrections.
+  void PlaceFrames() {
+    if (mode_ == PoseMode::kRefine) {
+      PlaceByCorrectedOdometry();
+    } else {
+      PlaceByTracking();
+    }
+    for (int i = 0; i < n_; ++i) {
+      out_.max_correction_m = std::max(
+          out_.max_correction_m,
+          (out_.world_from_camera[i].translation - records_[i].world_from_camera.translation)
+              .norm());
+    }
+  }
+
+  // Non-keyframes: their odometry, corrected by the interpolated keyframe corrections.
+  void PlaceByCorrectedOdometry() {
+    const int num_kf = NumKeyframes();
+    const std::vector<Rigid3d>& refined_kf = graph_.world_from_node;
     std::vector<Rigid3d> correction(num_kf);
-    for (int k = 0; k < num_kf; ++k) correction[k] = refined_kf[k] * prior[kf[k]].Inverse();
+    for (int k = 0; k < num_kf; ++k) correction[k] = refined_kf[k] * prior_[kf_[k]].Inverse();
     int k = 0;
-    for (int i = 0; i < n; ++i) {
-      while (k + 1 < num_kf && kf[k + 1] <= i) ++k;
+    for (int i = 0; i < n_; ++i) {
+      while (k + 1 < num_kf && kf_[k + 1] <= i) ++k;
       Rigid3d c = correction[k];
-      if (i > kf[k] && k + 1 < num_kf) {
-        const double s = double(i - kf[k]) / double(kf[k + 1] - kf[k]);
+      if (i > kf_[k] && k + 1 < num_kf) {
+        const double s = double(i - kf_[k]) / double(kf_[k + 1] - kf_[k]);
         c = Interpolate(correction[k], correction[k + 1], s);
-      } else if (i < kf[0]) {
+      } else if (i < kf_[0]) {
         c = correction[0];
       }
-      out.world_from_camera[i] = c * records[i].world_from_camera;
+      out_.world_from_camera[i] = c * records_[i].world_from_camera;
     }
-  } else {
-    for (int i = 0; i < n; ++i) {
-      if (anchor[i] >= 0) {
-        out.world_from_camera[i] = anchor[i] < num_kf && kf[anchor[i]] == i
-                                       ? refined_kf[anchor[i]]
-                                       : refined_kf[anchor[i]] * anchor_from_frame[i];
+  }
+
+  // Tracked frames: their keyframe's refined pose and their pose relative to it; frames that
+  // could not be tracked: the pose of the nearest tracked frame before them.
+  void PlaceByTracking() {
+    const int num_kf = NumKeyframes();
+    const std::vector<Rigid3d>& refined_kf = graph_.world_from_node;
+    for (int i = 0; i < n_; ++i) {
+      if (anchor_[i] >= 0) {
+        out_.world_from_camera[i] = anchor_[i] < num_kf && kf_[anchor_[i]] == i
+                                        ? refined_kf[anchor_[i]]
+                                        : refined_kf[anchor_[i]] * anchor_from_frame_[i];
       }
     }
-    // Frames that could not be tracked: the pose of the nearest tracked frame before them.
     int last_good = -1;
-    for (int i = 0; i < n; ++i) {
-      if (anchor[i] >= 0)
+    for (int i = 0; i < n_; ++i) {
+      if (anchor_[i] >= 0)
         last_good = i;
       else if (last_good >= 0)
-        out.world_from_camera[i] = out.world_from_camera[last_good];
+        out_.world_from_camera[i] = out_.world_from_camera[last_good];
     }
   }
-  for (int i = 0; i < n; ++i) {
-    out.max_correction_m = std::max(
-        out.max_correction_m,
-        (out.world_from_camera[i].translation - records[i].world_from_camera.translation).norm());
-  }
-  out.keyframe_frames = std::move(kf_frames);
-  return out;
+
+  const SceneFrames& frames_;
+  const MappingOptions& options_;
+  const std::vector<FrameRecord>& records_;
+  const int n_;
+  MappingResult out_;
+  PoseMode mode_ = PoseMode::kKeep;
+  bool hybrid_ = false, can_use_features_ = false;
+  RegistrationOptions reg_;
+  // Keyframe number -> frame position, their working frames and prepared registration frames.
+  std::vector<int> kf_;
+  std::vector<RgbdFrame> kf_frames_;
+  std::vector<std::unique_ptr<RegistrationFrame>> kf_reg_;
+  std::vector<std::optional<Features>> features_;
+  // Tracking: each frame's keyframe and pose relative to it.
+  std::vector<int> anchor_;
+  std::vector<Rigid3d> anchor_from_frame_;
+  Rigid3d kf_from_previous_;
+  int lost_in_a_row_ = 0;
+  std::vector<Rigid3d> prior_;  // the graph's initial poses
+  std::vector<PairJob> jobs_;
+  PoseGraph graph_;
+  std::vector<int> edge_of_job_;
+  PoseGraphSummary summary_;
+};
+
+}  // namespace
+
+MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& options) {
+  return Mapper(frames, options).Run();
 }
 
 }  // namespace scenelabel

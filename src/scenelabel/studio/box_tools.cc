@@ -94,201 +94,258 @@ OrientedBox PlaceBoxOnSurface(const SurfaceHit& hit, const Eigen::Vector3d& up,
   return box;
 }
 
-std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit& hit,
-                                     const Eigen::Vector3d& up_in, const FitOptions& o) {
-  const Mesh& mesh = picker.mesh();
-  if (hit.triangle < 0 || hit.triangle >= static_cast<int>(mesh.triangles.size()))
-    return std::nullopt;
-  const Eigen::Vector3d up = up_in.normalized();
-  const double hit_h = up.dot(hit.point);
-  auto horizontal = [&](const Eigen::Vector3d& p) {
-    const Eigen::Vector3d d = p - hit.point;
-    return (d - d.dot(up) * up).norm();
-  };
-  const double cos_support = std::cos(o.support_normal_deg * M_PI / 180.0);
-  // Per-vertex normals from the triangles when the mesh has none.
-  std::vector<Eigen::Vector3f> normals = mesh.normals;
-  if (!mesh.HasNormals()) {
-    Mesh copy = mesh;
-    copy.ComputeVertexNormals();
-    normals = copy.normals;
-  }
+namespace {
 
-  // 1. The support: the highest up-facing level below the hit holding many vertices nearby.
-  std::map<int, int> levels;  // 1 cm bins of height
-  int total = 0;
-  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
-    const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
-    if (horizontal(p) > o.radius_m || normals[v].cast<double>().dot(up) < 0.95) continue;
-    const double h = up.dot(p);
-    if (h > hit_h + 0.01) continue;
-    ++levels[static_cast<int>(std::floor(h / 0.01))];
-    ++total;
-  }
-  FitResult result;
-  int best_count = 0;
-  for (const auto& [bin, count] : levels) best_count = std::max(best_count, count);
-  for (auto it = levels.rbegin(); it != levels.rend(); ++it) {
-    // Two neighbouring bins together, to be robust to a level on a bin edge.
-    const int count = it->second + (levels.count(it->first - 1) ? levels.at(it->first - 1) : 0);
-    if (count >= std::max(30, best_count / 5)) {
-      result.found_support = true;
-      // Mean height of the two bins' vertices.
-      double sum = 0;
-      int n = 0;
-      for (size_t v = 0; v < mesh.vertices.size(); ++v) {
-        const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
-        const int b = static_cast<int>(std::floor(up.dot(p) / 0.01));
-        if ((b == it->first || b == it->first - 1) && horizontal(p) <= o.radius_m &&
-            normals[v].cast<double>().dot(up) >= 0.95) {
-          sum += up.dot(p);
-          ++n;
-        }
-      }
-      result.support_height = sum / std::max(1, n);
-      break;
+// One-click fit (FitBoxAtHit) as its steps: the support below the hit, region growing from the
+// hit over nearby surface points, parts stacked over the footprint, the tight upright box.
+class BoxFit {
+ public:
+  BoxFit(const Mesh& mesh, const SurfaceHit& hit, const Eigen::Vector3d& up, const FitOptions& o)
+      : mesh_(mesh),
+        hit_(hit),
+        up_(up.normalized()),
+        o_(o),
+        cos_support_(std::cos(o.support_normal_deg * M_PI / 180.0)),
+        gx_(up_.unitOrthogonal()),
+        gz_(gx_.cross(up_)) {
+    normals_ = mesh.normals;
+    if (!mesh.HasNormals()) {  // per-vertex normals from the triangles when the mesh has none
+      Mesh copy = mesh;
+      copy.ComputeVertexNormals();
+      normals_ = copy.normals;
     }
   }
-  auto is_support = [&](int t) {
-    if (!result.found_support) return false;
+
+  std::optional<FitResult> Run() {
+    FindSupport();
+    if (IsSupportTriangle(hit_.triangle)) return std::nullopt;
+    BuildGrid();
+    GrowRegion();
+    return UprightBox();
+  }
+
+ private:
+  Eigen::Vector3d Point(int v) const { return mesh_.vertices[v].cast<double>(); }
+  double Horizontal(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d d = p - hit_.point;
+    return (d - d.dot(up_) * up_).norm();
+  }
+  bool FacesUp(int v) const { return normals_[v].cast<double>().dot(up_) >= 0.95; }
+  // Within radius_m of the hit, facing up: a vertex that could be on the support.
+  bool SupportCandidate(int v) const { return Horizontal(Point(v)) <= o_.radius_m && FacesUp(v); }
+  static int Bin(double h) { return static_cast<int>(std::floor(h / 0.01)); }
+
+  // The support: the highest up-facing level below the hit holding many vertices nearby
+  // (1 cm bins of height, two neighbouring bins together to be robust to a level on a bin edge).
+  void FindSupport() {
+    const double hit_h = up_.dot(hit_.point);
+    std::map<int, int> levels;
+    for (size_t v = 0; v < mesh_.vertices.size(); ++v) {
+      if (!SupportCandidate(static_cast<int>(v))) continue;
+      const double h = up_.dot(Point(static_cast<int>(v)));
+      if (h <= hit_h + 0.01) ++levels[Bin(h)];
+    }
+    int best_count = 0;
+    for (const auto& [bin, count] : levels) best_count = std::max(best_count, count);
+    for (auto it = levels.rbegin(); it != levels.rend(); ++it) {
+      const int count = it->second + (levels.count(it->first - 1) ? levels.at(it->first - 1) : 0);
+      if (count < std::max(30, best_count / 5)) continue;
+      result_.found_support = true;
+      result_.support_height = MeanHeightOfBins(it->first - 1, it->first);
+      return;
+    }
+  }
+
+  double MeanHeightOfBins(int lo, int hi) const {
+    double sum = 0;
+    int n = 0;
+    for (size_t v = 0; v < mesh_.vertices.size(); ++v) {
+      const double h = up_.dot(Point(static_cast<int>(v)));
+      const int b = Bin(h);
+      if (b >= lo && b <= hi && SupportCandidate(static_cast<int>(v))) {
+        sum += h;
+        ++n;
+      }
+    }
+    return sum / std::max(1, n);
+  }
+
+  bool IsSupportVertex(int v) const {
+    if (!result_.found_support) return false;
+    const double h = up_.dot(Point(v));
+    if (h < result_.support_height - o_.support_tolerance_m) return true;  // below the support
+    return std::abs(h - result_.support_height) <= o_.support_tolerance_m &&
+           normals_[v].cast<double>().dot(up_) >= cos_support_;
+  }
+
+  bool IsSupportTriangle(int t) const {
+    if (!result_.found_support) return false;
     for (int c = 0; c < 3; ++c) {
-      const int v = mesh.triangles[t][c];
-      const double h = up.dot(mesh.vertices[v].cast<double>());
-      if (h < result.support_height - o.support_tolerance_m) return true;  // below the support
-      if (std::abs(h - result.support_height) > o.support_tolerance_m ||
-          normals[v].cast<double>().dot(up) < cos_support)
+      const int v = mesh_.triangles[t][c];
+      const double h = up_.dot(Point(v));
+      if (h < result_.support_height - o_.support_tolerance_m) return true;
+      if (std::abs(h - result_.support_height) > o_.support_tolerance_m ||
+          normals_[v].cast<double>().dot(up_) < cos_support_)
         return false;
     }
     return true;
-  };
-  if (is_support(hit.triangle)) return std::nullopt;
+  }
 
-  // 2. Region growing over vertices, to neighbours within max_edge_m in space (not only along
-  // mesh edges: thin parts of a fused object, like stool legs, often come apart from the rest).
-  const double cell = o.max_edge_m;
-  auto cell_of = [&](const Eigen::Vector3f& p) {
+  Eigen::Vector3i CellOf(const Eigen::Vector3f& p) const {
+    const double cell = o_.max_edge_m;
     return Eigen::Vector3i(static_cast<int>(std::floor(p.x() / cell)),
                            static_cast<int>(std::floor(p.y() / cell)),
                            static_cast<int>(std::floor(p.z() / cell)));
-  };
-  auto key = [](const Eigen::Vector3i& c) {
+  }
+  static int64_t Key(const Eigen::Vector3i& c) {
     return (static_cast<int64_t>(c.x() & 0x1fffff) << 42) |
            (static_cast<int64_t>(c.y() & 0x1fffff) << 21) | static_cast<int64_t>(c.z() & 0x1fffff);
-  };
-  auto is_support_vertex = [&](int v) {
-    if (!result.found_support) return false;
-    const double h = up.dot(mesh.vertices[v].cast<double>());
-    if (h < result.support_height - o.support_tolerance_m) return true;
-    return std::abs(h - result.support_height) <= o.support_tolerance_m &&
-           normals[v].cast<double>().dot(up) >= cos_support;
-  };
-  std::unordered_map<int64_t, std::vector<int>> grid;
-  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
-    if (horizontal(mesh.vertices[v].cast<double>()) > o.radius_m) continue;
-    grid[key(cell_of(mesh.vertices[v]))].push_back(static_cast<int>(v));
   }
-  std::vector<char> taken(mesh.vertices.size(), 0);
-  std::vector<int> region, queue;
-  for (int c = 0; c < 3; ++c) {
-    const int v = mesh.triangles[hit.triangle][c];
-    if (!taken[v] && !is_support_vertex(v)) {
-      taken[v] = 1;
-      queue.push_back(v);
+
+  // The vertices within radius_m, hashed in cells of max_edge_m.
+  void BuildGrid() {
+    for (size_t v = 0; v < mesh_.vertices.size(); ++v) {
+      if (Horizontal(Point(static_cast<int>(v))) > o_.radius_m) continue;
+      grid_[Key(CellOf(mesh_.vertices[v]))].push_back(static_cast<int>(v));
     }
   }
-  const float max_d2 = static_cast<float>(cell * cell);
-  const Eigen::Vector3d gx0 = up.unitOrthogonal(), gz0 = gx0.cross(up);
-  for (int pass = 0; pass < 4; ++pass) {
-    while (!queue.empty()) {
-      const int v = queue.back();
-      queue.pop_back();
-      region.push_back(v);
-      const Eigen::Vector3i c = cell_of(mesh.vertices[v]);
+
+  // Region growing over vertices, to neighbours within max_edge_m in space (not only along mesh
+  // edges: thin parts of a fused object, like stool legs, often come apart from the rest), never
+  // into the support; then again from parts stacked over the footprint, up to 4 passes.
+  void GrowRegion() {
+    taken_.assign(mesh_.vertices.size(), 0);
+    for (int c = 0; c < 3; ++c) {
+      const int v = mesh_.triangles[hit_.triangle][c];
+      if (!taken_[v] && !IsSupportVertex(v)) {
+        taken_[v] = 1;
+        queue_.push_back(v);
+      }
+    }
+    for (int pass = 0; pass < 4; ++pass) {
+      FloodFromQueue();
+      if (region_.size() < 3 || !SeedStackedParts()) break;
+    }
+  }
+
+  void FloodFromQueue() {
+    const float max_d2 = static_cast<float>(o_.max_edge_m * o_.max_edge_m);
+    while (!queue_.empty()) {
+      const int v = queue_.back();
+      queue_.pop_back();
+      region_.push_back(v);
+      const Eigen::Vector3i c = CellOf(mesh_.vertices[v]);
       for (int dx = -1; dx <= 1; ++dx) {
         for (int dy = -1; dy <= 1; ++dy) {
           for (int dz = -1; dz <= 1; ++dz) {
-            const auto it = grid.find(key(c + Eigen::Vector3i(dx, dy, dz)));
-            if (it == grid.end()) continue;
+            const auto it = grid_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
+            if (it == grid_.end()) continue;
             for (int n : it->second) {
-              if (taken[n] || (mesh.vertices[n] - mesh.vertices[v]).squaredNorm() > max_d2)
+              if (taken_[n] || (mesh_.vertices[n] - mesh_.vertices[v]).squaredNorm() > max_d2)
                 continue;
-              taken[n] = 1;
-              if (!is_support_vertex(n)) queue.push_back(n);
+              taken_[n] = 1;
+              if (!IsSupportVertex(n)) queue_.push_back(n);
             }
           }
         }
       }
     }
-    // Parts of the object stacked over what was found but not touching it (a stool's seat over a
-    // leg whose top the cameras never saw): seed from vertices above or below the footprint.
-    if (region.size() < 3) break;
+  }
+
+  // Parts of the object stacked over what was found but not touching it (a stool's seat over a
+  // leg whose top the cameras never saw): seeds from vertices above or below the footprint.
+  // Returns whether it found any.
+  bool SeedStackedParts() {
     std::vector<cv::Point2f> footprint;
-    for (int v : region) {
-      const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
-      footprint.emplace_back(static_cast<float>(gx0.dot(p)), static_cast<float>(gz0.dot(p)));
-    }
+    for (int v : region_) footprint.push_back(Ground(Point(v)));
     const cv::RotatedRect r = cv::minAreaRect(footprint);
     const double ca = std::cos(r.angle * M_PI / 180), sa = std::sin(r.angle * M_PI / 180);
     const double half_w = r.size.width / 2 + 0.02, half_h = r.size.height / 2 + 0.02;
-    for (const auto& [k, verts] : grid) {
+    for (const auto& [k, verts] : grid_) {
       for (int n : verts) {
-        if (taken[n] || is_support_vertex(n)) continue;
-        const Eigen::Vector3d p = mesh.vertices[n].cast<double>();
-        const double u = gx0.dot(p) - r.center.x, w = gz0.dot(p) - r.center.y;
+        if (taken_[n] || IsSupportVertex(n)) continue;
+        const Eigen::Vector3d p = Point(n);
+        const double u = gx_.dot(p) - r.center.x, w = gz_.dot(p) - r.center.y;
         if (std::abs(ca * u + sa * w) <= half_w && std::abs(-sa * u + ca * w) <= half_h) {
-          taken[n] = 1;
-          queue.push_back(n);
+          taken_[n] = 1;
+          queue_.push_back(n);
         }
       }
     }
-    if (queue.empty()) break;
+    return !queue_.empty();
   }
 
-  // 3. The tight upright box: min-area rectangle in the ground plane, height from the support.
-  const Eigen::Vector3d gx = up.unitOrthogonal(), gz = gx.cross(up);
-  // The footprint from points clear of the support: where a fused object meets its support the
-  // surface bends outwards over a few centimetres, which would widen the box.
-  std::vector<cv::Point2f> ground, low;
-  double h_min = 1e18, h_max = -1e18;
-  for (int v : region) {
-    {
-      const Eigen::Vector3d p = mesh.vertices[v].cast<double>();
-      const cv::Point2f g(static_cast<float>(gx.dot(p)), static_cast<float>(gz.dot(p)));
-      const double h = up.dot(p);
-      if (result.found_support && h < result.support_height + o.footprint_clearance_m) {
-        low.push_back(g);
-      } else {
-        ground.push_back(g);
-      }
+  cv::Point2f Ground(const Eigen::Vector3d& p) const {
+    return {static_cast<float>(gx_.dot(p)), static_cast<float>(gz_.dot(p))};
+  }
+
+  // The tight upright box: the min-area rectangle in the ground plane, height from the support.
+  // The footprint comes from points clear of the support: where a fused object meets its support
+  // the surface bends outwards over a few centimetres, which would widen the box.
+  std::optional<FitResult> UprightBox() {
+    std::vector<cv::Point2f> ground, low;
+    double h_min = 1e18, h_max = -1e18;
+    for (int v : region_) {
+      const Eigen::Vector3d p = Point(v);
+      const double h = up_.dot(p);
+      const bool near_support =
+          result_.found_support && h < result_.support_height + o_.footprint_clearance_m;
+      (near_support ? low : ground).push_back(Ground(p));
       h_min = std::min(h_min, h);
       h_max = std::max(h_max, h);
     }
+    std::vector<cv::Point2f> all = ground;
+    all.insert(all.end(), low.begin(), low.end());
+    if (all.size() < 3) return std::nullopt;
+    const cv::RotatedRect rect = Footprint(all, ground);
+    const double angle = rect.angle * M_PI / 180.0;
+    const Eigen::Vector3d axis_x = std::cos(angle) * gx_ + std::sin(angle) * gz_;
+    const double bottom = result_.found_support ? std::min(result_.support_height, h_max) : h_min;
+    result_.box.rotation = UprightRotation(up_, axis_x);
+    result_.box.dimensions =
+        Eigen::Vector3d(std::max(0.005f, rect.size.width), std::max(0.005, h_max - bottom),
+                        std::max(0.005f, rect.size.height));
+    result_.box.center = rect.center.x * gx_ + rect.center.y * gz_ + up_ * ((bottom + h_max) / 2);
+    result_.vertices = region_.size();
+    return result_;
   }
-  std::vector<cv::Point2f> all = ground;
-  all.insert(all.end(), low.begin(), low.end());
-  if (all.size() < 3) return std::nullopt;
-  cv::RotatedRect rect = cv::minAreaRect(all);
-  if (ground.size() >= 30) {
-    // Keep the footprint of the points clear of the support unless the low points reach well
-    // beyond it (a real base, as under a lamp), not just the bend into the support.
+
+  // The footprint of the points clear of the support, unless the low points reach well beyond
+  // it (a real base, as under a lamp), not just the bend into the support.
+  cv::RotatedRect Footprint(const std::vector<cv::Point2f>& all,
+                            const std::vector<cv::Point2f>& ground) const {
+    const cv::RotatedRect rect = cv::minAreaRect(all);
+    if (ground.size() < 30) return rect;
     const cv::RotatedRect high = cv::minAreaRect(ground);
-    const float grow = 2 * static_cast<float>(o.footprint_clearance_m);
+    const float grow = 2 * static_cast<float>(o_.footprint_clearance_m);
     const float all_long = std::max(rect.size.width, rect.size.height),
                 all_short = std::min(rect.size.width, rect.size.height);
     const float high_long = std::max(high.size.width, high.size.height),
                 high_short = std::min(high.size.width, high.size.height);
-    if (all_long - high_long < grow && all_short - high_short < grow) rect = high;
+    return all_long - high_long < grow && all_short - high_short < grow ? high : rect;
   }
-  const double angle = rect.angle * M_PI / 180.0;
-  const Eigen::Vector3d axis_x = std::cos(angle) * gx + std::sin(angle) * gz;
-  const double bottom = result.found_support ? std::min(result.support_height, h_max) : h_min;
-  result.box.rotation = UprightRotation(up, axis_x);
-  result.box.dimensions =
-      Eigen::Vector3d(std::max(0.005f, rect.size.width), std::max(0.005, h_max - bottom),
-                      std::max(0.005f, rect.size.height));
-  result.box.center = rect.center.x * gx + rect.center.y * gz + up * ((bottom + h_max) / 2);
-  result.vertices = region.size();
-  return result;
+
+  const Mesh& mesh_;
+  const SurfaceHit& hit_;
+  const Eigen::Vector3d up_;
+  const FitOptions& o_;
+  const double cos_support_;
+  const Eigen::Vector3d gx_, gz_;  // the ground plane's axes
+  std::vector<Eigen::Vector3f> normals_;
+  FitResult result_;
+  std::unordered_map<int64_t, std::vector<int>> grid_;
+  std::vector<char> taken_;
+  std::vector<int> region_, queue_;
+};
+
+}  // namespace
+
+std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit& hit,
+                                     const Eigen::Vector3d& up, const FitOptions& o) {
+  const Mesh& mesh = picker.mesh();
+  if (hit.triangle < 0 || hit.triangle >= static_cast<int>(mesh.triangles.size()))
+    return std::nullopt;
+  return BoxFit(mesh, hit, up, o).Run();
 }
 
 double BoxIou3d(const OrientedBox& a, const OrientedBox& b) {
