@@ -8,8 +8,10 @@ SCENELABEL = $(BUILD)/bin/scenelabel
 # sanitizers they would take tens of minutes. StudioE2E drives a real window through Mesa's
 # llvmpipe, which the sanitizers do not instrument; the studio's logic (studio_test) runs in both.
 # The integrate kill test re-runs integrate four times (the same kill points are covered under
-# the sanitizers by the label and studio kill tests). Everything else runs in both suites.
-SANITIZE_SKIP = ^(IntegrateAccuracyE2E|RealRecon|StudioE2E)\.|^KillE2E\.IntegrateKilled
+# the sanitizers by the label and studio kill tests). The Slurm test runs the same run-task the
+# batch tests run under the sanitizers, on a cluster of its own; the killed-runner batch test
+# repeats the pipeline the other batch test runs. Everything else runs in both suites.
+SANITIZE_SKIP = ^(IntegrateAccuracyE2E|RealRecon|StudioE2E|SlurmE2E)\.|^KillE2E\.IntegrateKilled|^BatchE2E\.AKilledRunner
 
 FUZZ_SECONDS ?= 60
 
@@ -37,6 +39,7 @@ bench: build
 	@bash bench/integrate.sh $(SCENELABEL)
 	@bash bench/label.sh $(SCENELABEL)
 	@bash bench/studio.sh $(SCENELABEL)
+	@bash bench/batch.sh $(SCENELABEL)
 
 format:
 	clang-format -i $$(git ls-files '*.cc' '*.h')
@@ -54,8 +57,11 @@ lint: build
 fuzz: deps
 	@bash scripts/fuzz.sh $(FUZZ_SECONDS)
 
+# -O1 with line tables only (-g1) compiles in half the time of RelWithDebInfo's -O2 -g under
+# ASan + UBSan (frame_labeler.cc: 23 s against 48 s) and still gives file:line in every report.
 sanitize-test: deps
-	cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSCENELABEL_SANITIZE=ON
+	cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSCENELABEL_SANITIZE=ON \
+		-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG"
 	cmake --build $(ASAN_BUILD) -j $(JOBS)
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=0:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 		ctest --output-on-failure -j $(JOBS) -E '$(SANITIZE_SKIP)'

@@ -10,6 +10,7 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libgtest-dev googletest
   libceres-dev libpng-dev libglfw3-dev libimgui-dev libstb-dev libgl-dev
   libgl1-mesa-dri libglx-mesa0 xvfb xauth xdotool clang-format clang-tidy clang libclang-rt-14-dev python3 time bc
+  libssl-dev slurm-wlm munge
 )
 
 missing=()

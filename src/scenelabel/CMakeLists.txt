@@ -1,5 +1,6 @@
 # Layers, each linking only the ones below it (see docs/architecture.md):
-# util -> geometry -> io -> render -> {importers, recon -> labels, synth, export} -> cli
+# util -> geometry -> io -> render -> {importers, recon -> labels, synth, export} -> cli;
+# batch (above importers and io) runs the other stages through the CLI's own commands.
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(io)
@@ -10,4 +11,5 @@ add_subdirectory(labels)
 add_subdirectory(export)
 add_subdirectory(synth)
 add_subdirectory(studio)
+add_subdirectory(batch)
 add_subdirectory(cli)

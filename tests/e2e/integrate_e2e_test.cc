@@ -39,28 +39,25 @@ class IntegrateE2E : public ::testing::Test {
     if (!dir_) dir_ = new TempDir();
     return dir_->path();
   }
-  // Runs `args` once per process; later calls return the first result.
+  // Runs `runs` once per process (and once per binary across processes: RunCliCached).
   static void Once(bool* done, std::string* error,
                    const std::vector<std::vector<std::string>>& runs) {
     if (*done) return;
     *done = true;
-    for (const auto& args : runs) {
-      const CliResult r = RunCli(args);
-      if (r.exit_code != 0) *error += r.err + "\n";
-    }
+    *error = testing::RunCliCached(Dir(), runs);
   }
   fs::path BigScene() {
     Once(&big_done_, &big_error_,
-         {{"synth", (Dir() / "cap").string(), "--seed", "5", "--frames", "300", "--width", "320",
-           "--height", "240", "-q"},
-          {"import", (Dir() / "cap").string(), "--out", (Dir() / "ds").string(), "-q"}});
+         {{"synth", "@DIR@/cap", "--seed", "5", "--frames", "300", "--width", "320", "--height",
+           "240", "-q"},
+          {"import", "@DIR@/cap", "--out", "@DIR@/ds", "-q"}});
     EXPECT_TRUE(big_error_.empty()) << big_error_;
     return Dir() / "ds" / "cap";
   }
   fs::path TinyCapture() {
     Once(&tiny_done_, &tiny_error_,
-         {{"synth", (Dir() / "tiny").string(), "--seed", "2", "--frames", "20", "--width", "160",
-           "--height", "120", "--depth-width", "128", "--depth-height", "96", "-q"}});
+         {{"synth", "@DIR@/tiny", "--seed", "2", "--frames", "20", "--width", "160", "--height",
+           "120", "--depth-width", "128", "--depth-height", "96", "-q"}});
     EXPECT_TRUE(tiny_error_.empty()) << tiny_error_;
     return Dir() / "tiny";
   }
@@ -300,6 +297,8 @@ TEST_F(IntegrateE2E, BadInputGivesOneLineAndNoSceneFolder) {
   {
     const fs::path scene = ImportTiny("options");
     ExpectBadInput(scene, "--voxel-size", "expected", {"--voxel-size", "0"});
+    // A nested field of the core's options (mapping.keyframe_translation_m) named by its flag.
+    ExpectBadInput(scene, "--keyframe-distance", "expected", {"--keyframe-distance", "-1"});
     ExpectBadInput(scene, "--poses", "expected auto", {"--poses", "magic"});
   }
   {

@@ -433,6 +433,7 @@ TEST_F(LabelE2E, BadInputGivesOneLineAndKeepsTheLabels) {
 
   // Options.
   ExpectBadLabel(scene, "--every", "expected", {"--every", "0"});
+  ExpectBadLabel(scene, "--fine-voxel", "expected", {"--fine-voxel", "0.5"});
   ExpectBadLabel(scene, "--frames", "not in", {"--frames", "500"});
   ExpectBadLabel(scene, "--frames", "ranges", {"--frames", "3-x"});
 

@@ -1,6 +1,8 @@
 #include "testing/testing.h"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -94,23 +96,94 @@ CliResult RunShell(const std::string& shell_command) {
   return result;
 }
 
-std::string MakeSynthScene(const fs::path& dir, int seed, int frames,
-                           const std::vector<std::vector<std::string>>& extra) {
-  std::vector<std::vector<std::string>> runs = {
-      {"synth", (dir / "cap").string(), "--seed", std::to_string(seed), "--frames",
-       std::to_string(frames), "--width", "320", "--height", "240", "-q"},
-      {"import", (dir / "cap").string(), "--out", (dir / "ds").string(), "-q"},
-      {"integrate", (dir / "ds").string(), "-q"}};
-  for (std::vector<std::string> args : extra) {
-    args.push_back((dir / "ds").string());
-    runs.push_back(args);
+namespace {
+
+// Replaces every "@DIR@" in the arguments by `dir`.
+std::vector<std::vector<std::string>> InDir(const std::vector<std::vector<std::string>>& runs,
+                                            const fs::path& dir) {
+  std::vector<std::vector<std::string>> out = runs;
+  for (auto& args : out) {
+    for (std::string& a : args) {
+      for (size_t at = a.find("@DIR@"); at != std::string::npos; at = a.find("@DIR@"))
+        a.replace(at, 5, dir.string());
+    }
   }
+  return out;
+}
+
+// Runs each command line; the failed runs' stderr.
+std::string RunAll(const std::vector<std::vector<std::string>>& runs) {
   std::string errors;
   for (const auto& args : runs) {
     const CliResult r = RunCli(args);
     if (r.exit_code != 0) errors += r.err;
   }
   return errors;
+}
+
+// FNV-1a of the text: names a cache entry.
+std::string HashText(const std::string& text) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  char hex[17];
+  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(h));
+  return hex;
+}
+
+// What the runs' output depends on: the runs and the binary that makes it (size and mtime).
+std::string RunsKey(const std::vector<std::vector<std::string>>& runs) {
+  std::string key = CliBinary();
+  for (const auto& args : runs) {
+    key += "\n";
+    for (const std::string& a : args) key += "|" + a;
+  }
+  std::error_code ec;
+  key += "|" + std::to_string(fs::file_size(CliBinary(), ec));
+  key += "|" + std::to_string(fs::last_write_time(CliBinary(), ec).time_since_epoch().count());
+  return HashText(key);
+}
+
+}  // namespace
+
+std::string RunCliCached(const fs::path& dir, const std::vector<std::vector<std::string>>& runs) {
+  const char* cache_env = std::getenv("SCENELABEL_TEST_CACHE");
+  const fs::path cache =
+      cache_env != nullptr ? fs::path(cache_env) : fs::path(SCENELABEL_TEST_CACHE);
+  if (cache.empty() || cache == "off") return RunAll(InDir(runs, dir));
+  const std::string key = RunsKey(runs);
+  const fs::path entry = cache / key;
+  std::error_code ec;
+  fs::create_directories(cache, ec);
+  const int lock = ::open((cache / (key + ".lock")).c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+  if (lock < 0) return RunAll(InDir(runs, dir));
+  ::flock(lock, LOCK_EX);
+  std::string errors;
+  if (!fs::exists(entry)) {
+    const fs::path partial = cache / (key + ".partial");
+    fs::remove_all(partial, ec);
+    fs::create_directories(partial, ec);
+    errors = RunAll(InDir(runs, partial));
+    if (errors.empty()) fs::rename(partial, entry);
+  }
+  ::flock(lock, LOCK_UN);
+  ::close(lock);
+  if (!errors.empty()) return errors;
+  CopyTree(entry, dir);
+  return "";
+}
+
+std::string MakeSynthScene(const fs::path& dir, int seed, int frames,
+                           const std::vector<std::vector<std::string>>& extra) {
+  std::vector<std::vector<std::string>> runs = {
+      {"synth", "@DIR@/cap", "--seed", std::to_string(seed), "--frames", std::to_string(frames),
+       "--width", "320", "--height", "240", "-q"},
+      {"import", "@DIR@/cap", "--out", "@DIR@/ds", "-q"},
+      {"integrate", "@DIR@/ds", "-q"}};
+  for (std::vector<std::string> args : extra) {
+    args.push_back("@DIR@/ds");
+    runs.push_back(args);
+  }
+  return RunCliCached(dir, runs);
 }
 
 void WriteText(const fs::path& path, const std::string& text) {

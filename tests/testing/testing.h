@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "scenelabel/util/error.h"
+
 namespace scenelabel::testing {
 
 // A fresh folder under the system temp dir, removed with everything in it on destruction.
@@ -48,11 +50,30 @@ std::string Quote(const std::string& argument);
 void ExpectInputError(const CliResult& result, const std::string& file,
                       const std::string& fragment);
 
+// Runs the command lines with "@DIR@" in their arguments replaced by a folder, and copies that
+// folder's contents into `dir`. ctest runs every test in its own process, so the runs are done
+// once per binary and command lines, in the build's test cache (SCENELABEL_TEST_CACHE; "off"
+// runs them in `dir` every time), under a lock. Returns the stderr of the runs that failed
+// (empty when all succeeded); a failed result is not cached.
+std::string RunCliCached(const std::filesystem::path& dir,
+                         const std::vector<std::vector<std::string>>& runs);
+
 // `synth` a small capture (320x240 colour, default depth) into <dir>/cap, import it into <dir>/ds
-// and integrate it; `extra` commands run after, each with <dir>/ds appended. Returns the stderr
-// of the runs that failed (empty when all succeeded); the scene is <dir>/ds/cap.
+// and integrate it; `extra` commands run after, each with <dir>/ds appended (RunCliCached).
+// Returns the stderr of the runs that failed; the scene is <dir>/ds/cap.
 std::string MakeSynthScene(const std::filesystem::path& dir, int seed, int frames,
                            const std::vector<std::vector<std::string>>& extra = {});
+
+// The field an OptionError from options.Validate() names; empty when the options pass.
+template <class Options>
+std::string FieldRejected(const Options& options) {
+  try {
+    options.Validate();
+  } catch (const OptionError& e) {
+    return e.field();
+  }
+  return "";
+}
 
 // Writes text to a file (creating parent folders).
 void WriteText(const std::filesystem::path& path, const std::string& text);

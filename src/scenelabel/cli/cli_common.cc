@@ -25,4 +25,23 @@ std::vector<int> ParseFrameList(const std::string& text, const std::string& opti
   return frames;
 }
 
+void AddAllCommands(CLI::App& app) {
+  AddImportCommand(app);
+  AddCheckCommand(app);
+  AddSynthCommand(app);
+  AddIntegrateCommand(app);
+  AddLabelCommand(app);
+  AddExportCommand(app);
+  AddPreviewCommand(app);
+  AddStudioCommand(app);
+  AddEvalCommand(app);
+  AddBatchCommand(app);
+}
+
+InputError AsFlagError(const OptionError& e, const FlagNames& flags) {
+  for (const auto& [field, flag] : flags)
+    if (field == e.field()) return InputError(flag, "", e.message());
+  return InputError(e.field(), "", e.message());
+}
+
 }  // namespace scenelabel::cli

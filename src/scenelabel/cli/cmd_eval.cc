@@ -39,6 +39,9 @@ void AddTrajectory(CLI::App* eval) {
       ->capture_default_str();
   cmd->add_flag("--json", args->json, "Print the figures as JSON");
   cmd->callback([args]() {
+    ValidateOptions(args->options, {{"max_time_difference", "--max-time-difference"},
+                                    {"rpe_distance_m", "--rpe-distance"},
+                                    {"rpe_seconds", "--rpe-seconds"}});
     const Trajectory est = ReadTrajectory(args->estimated);
     const Trajectory gt = ReadTrajectory(args->truth);
     const TrajectoryMetrics m = EvaluateTrajectory(est, gt, args->options);
@@ -164,6 +167,8 @@ void AddLabels(CLI::App* eval) {
     options.gt_instances = args->gt;
     if (args->gt.empty() && args->labelme.empty())
       options.gt_instances = SceneLayout(args->scene).GroundTruth().InstanceDir();
+    ValidateOptions(options,
+                    {{"gt_instances/labelme", "--gt/--labelme"}, {"min_pixels", "--min-pixels"}});
     const LabelEvalResult r = EvaluateLabels(args->scene, options);
     if (!args->json) {
       std::fputs(FormatLabelTable(r).c_str(), stdout);

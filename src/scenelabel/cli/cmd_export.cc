@@ -13,7 +13,7 @@ namespace scenelabel::cli {
 
 void AddExportCommand(CLI::App& app) {
   struct Args {
-    std::string dataset, format, out, val;
+    std::string dataset, format, out, val, scenes;
     ExportOptions options;
   };
   auto args = std::make_shared<Args>();
@@ -28,6 +28,7 @@ void AddExportCommand(CLI::App& app) {
     formats += "\n  " + f.name + ": " + f.description;
   cmd->add_option("--format", args->format, "One of:" + formats)->required();
   cmd->add_option("--out", args->out, "Output folder (must be empty or absent)")->required();
+  cmd->add_option("--scenes", args->scenes, "Export only these scenes, by folder name: a,b,...");
   cmd->add_option("--val", args->val, "Scenes for the val split, by folder name: a,b,...");
   cmd->add_option("--val-fraction", o.val_fraction, "Else put this fraction of the scenes in val")
       ->capture_default_str();
@@ -42,7 +43,18 @@ void AddExportCommand(CLI::App& app) {
     options.out = args->out;
     if (!args->val.empty())
       for (const std::string& v : SplitFields(args->val, ',')) options.val_scenes.push_back(v);
-    const ExportResult r = ExportLabelledDataset(args->dataset, options);
+    if (!args->scenes.empty())
+      for (const std::string& v : SplitFields(args->scenes, ',')) options.scenes.push_back(v);
+    const FlagNames flags = {{"format", "--format"},
+                             {"out", "--out"},
+                             {"every", "--every"},
+                             {"val_fraction", "--val-fraction"},
+                             {"min_visible_fraction", "--min-visible-fraction"},
+                             {"val_scenes", "--val"},
+                             {"scenes", "--scenes"}};
+    ValidateOptions(options, flags);
+    const ExportResult r =
+        WithFlagNames(flags, [&] { return ExportLabelledDataset(args->dataset, options); });
     char line[512];
     std::snprintf(line, sizeof(line),
                   "exported %s: %d scenes, %d images, %lld objects (%lld below the visible "

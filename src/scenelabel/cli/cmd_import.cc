@@ -42,9 +42,17 @@ void AddImportCommand(CLI::App& app) {
   cmd->add_flag("--no-poses", args->options.no_poses,
                 "Ignore the capture's poses (ground truth is still kept in ground_truth/)");
   cmd->add_flag("--force", args->options.force, "Replace scenes that already exist");
+  cmd->add_flag("--keep-annotations", args->options.keep_annotations,
+                "With --force: keep the replaced scene's annotations.json (the user's boxes)");
   cmd->callback([args]() {
     args->options.intrinsics = args->intrinsics;
-    args->options.Validate();
+    ValidateOptions(args->options, {{"format", "--format"},
+                                    {"every", "--every"},
+                                    {"confidence", "--confidence"},
+                                    {"size", "--width/--height"},
+                                    {"jpeg_quality", "--jpeg-quality"},
+                                    {"tum_preset", "--tum-preset"},
+                                    {"fps", "--fps"}});
     for (const std::string& capture : args->captures) {
       const ImportResult result = ImportCapture(capture, args->out, args->options);
       if (result.skipped) continue;

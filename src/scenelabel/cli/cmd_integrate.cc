@@ -62,9 +62,20 @@ void AddIntegrateCommand(CLI::App& app) {
   cmd->add_flag("!--no-cloud", o.write_cloud, "Do not write scene/cloud.ply");
   cmd->callback([args]() {
     IntegrateOptions options = args->options;
-    options.mapping.mode = args->skip_mapping ? PoseMode::kKeep : ParsePoseMode(args->poses);
+    try {
+      options.mapping.mode = args->skip_mapping ? PoseMode::kKeep : ParsePoseMode(args->poses);
+    } catch (const OptionError& e) {
+      throw AsFlagError(e, {{"mode", "--poses"}});
+    }
     options.mapping.loop_closure = !args->no_loops;
-    options.Validate();
+    ValidateOptions(options, {{"tsdf.voxel_size", "--voxel-size"},
+                              {"tsdf.truncation_voxels", "--truncation"},
+                              {"tsdf.max_depth", "--max-depth"},
+                              {"tsdf.min_depth", "--min-depth"},
+                              {"frames.confidence_threshold", "--confidence"},
+                              {"mapping.keyframe_translation_m", "--keyframe-distance"},
+                              {"min_weight", "--min-weight"},
+                              {"fuse_every", "--fuse-every"}});
     for (const std::string& path : args->paths) {
       for (const fs::path& scene : ScenesIn(path)) {
         const IntegrateResult r = IntegrateScene(scene, options);

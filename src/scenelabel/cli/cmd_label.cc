@@ -50,7 +50,10 @@ void AddLabelCommand(CLI::App& app) {
     options.remove_support = !args->no_support;
     options.refine = !args->no_refine;
     if (!args->frames.empty()) options.frames = ParseFrameList(args->frames, "--frames");
-    options.Validate();
+    ValidateOptions(options, {{"every", "--every"},
+                              {"min_fitness", "--min-fitness"},
+                              {"depth_check_m", "--depth-check"},
+                              {"fine.voxel_size", "--fine-voxel"}});
     std::vector<fs::path> scenes;
     for (const std::string& path : args->paths)
       for (const fs::path& scene : ScenesIn(path)) scenes.push_back(scene);

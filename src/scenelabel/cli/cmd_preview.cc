@@ -26,6 +26,7 @@ void AddPreviewCommand(CLI::App& app) {
     PreviewOptions options = args->options;
     options.out = args->out;
     if (!args->frames.empty()) options.frames = ParseFrameList(args->frames, "--frames");
+    ValidateOptions(options, {{"every", "--every"}, {"scale", "--scale"}});
     const PreviewResult r = PreviewScene(args->scene, options);
     LogInfo("preview: " + std::to_string(r.frames) + " frames -> " + r.out.string());
   });

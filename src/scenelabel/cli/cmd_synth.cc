@@ -40,6 +40,13 @@ void AddSynthCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--force", args->options.force, "Replace an existing output folder");
   cmd->callback([args]() {
+    ValidateOptions(args->options, {{"frames", "--frames"},
+                                    {"objects", "--objects"},
+                                    {"noise", "--noise"},
+                                    {"color_size", "--width/--height"},
+                                    {"depth_size", "--depth-width/--depth-height"},
+                                    {"fps", "--fps"},
+                                    {"path_length_m", "--path-length"}});
     const SynthResult r = WriteSynthCapture(args->out, args->options);
     char line[256];
     std::snprintf(line, sizeof(line),

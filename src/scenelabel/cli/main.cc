@@ -21,15 +21,7 @@ int Run(int argc, char** argv) {
   app.parse_complete_callback([&quiet]() {
     scenelabel::SetLogLevel(quiet ? scenelabel::LogLevel::kQuiet : scenelabel::LogLevel::kNormal);
   });
-  scenelabel::cli::AddImportCommand(app);
-  scenelabel::cli::AddCheckCommand(app);
-  scenelabel::cli::AddSynthCommand(app);
-  scenelabel::cli::AddIntegrateCommand(app);
-  scenelabel::cli::AddLabelCommand(app);
-  scenelabel::cli::AddExportCommand(app);
-  scenelabel::cli::AddPreviewCommand(app);
-  scenelabel::cli::AddStudioCommand(app);
-  scenelabel::cli::AddEvalCommand(app);
+  scenelabel::cli::AddAllCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -38,6 +30,8 @@ int Run(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const CLI::RuntimeError& e) {  // a command's own exit status (batch: 3)
+    return e.get_exit_code();
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "scenelabel: error: %s (see --help)\n", e.what());
     return 2;

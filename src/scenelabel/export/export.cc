@@ -23,14 +23,14 @@ namespace fs = std::filesystem;
 
 void ExportOptions::Validate() const {
   FindExportFormat(format);
-  if (out.empty()) throw InputError("--out", "", "expected an output folder");
-  if (every < 1) throw InputError("--every", "", "expected an integer >= 1");
+  if (out.empty()) throw OptionError("out", "an output folder");
+  if (every < 1) throw OptionError("every", "an integer >= 1");
   if (!(val_fraction >= 0 && val_fraction <= 1))
-    throw InputError("--val-fraction", "", "expected a number in 0..1");
+    throw OptionError("val_fraction", "a number in 0..1");
   if (!(min_visible_fraction >= 0 && min_visible_fraction <= 1))
-    throw InputError("--min-visible-fraction", "", "expected a number in 0..1");
+    throw OptionError("min_visible_fraction", "a number in 0..1");
   if (!val_scenes.empty() && val_fraction > 0)
-    throw InputError("--val", "", "expected either --val or --val-fraction, not both");
+    throw OptionError("val_scenes", "either val scenes or a val fraction, not both");
 }
 
 const LabelInstance* ExportScene::Instance(int instance) const {
@@ -68,7 +68,9 @@ std::vector<std::string> AssignSplits(const std::vector<fs::path>& roots, const 
   for (const std::string& v : options.val_scenes) {
     bool found = false;
     for (const fs::path& r : roots) found = found || SceneLayout(r).Name() == v;
-    if (!found) throw InputError("--val", "", "no scene named '" + v + "' in " + dataset.string());
+    if (!found)
+      throw OptionError("val_scenes",
+                        "scene folder names of " + dataset.string() + ", got '" + v + "'");
   }
   int num_val = 0;
   if (options.val_fraction > 0) {
@@ -98,8 +100,29 @@ ExportScene ReadExportScene(const fs::path& root, const ExportOptions& options) 
   return scene;
 }
 
+// The dataset's scenes, or those options.scenes names.
+std::vector<fs::path> ChosenScenes(const fs::path& dataset, const ExportOptions& options) {
+  std::vector<fs::path> all = ScenesIn(dataset);
+  if (options.scenes.empty()) return all;
+  std::vector<fs::path> chosen;
+  for (const std::string& name : options.scenes) {
+    bool found = false;
+    for (const fs::path& r : all) {
+      if (SceneLayout(r).Name() != name) continue;
+      chosen.push_back(r);
+      found = true;
+    }
+    if (!found)
+      throw OptionError("scenes",
+                        "scene folder names of " + dataset.string() + ", got '" + name + "'");
+  }
+  std::sort(chosen.begin(), chosen.end());
+  chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
+  return chosen;
+}
+
 std::vector<ExportScene> ReadExportScenes(const fs::path& dataset, const ExportOptions& options) {
-  const std::vector<fs::path> roots = ScenesIn(dataset);
+  const std::vector<fs::path> roots = ChosenScenes(dataset, options);
   const std::vector<std::string> splits = AssignSplits(roots, dataset, options);
   std::vector<ExportScene> scenes;
   for (size_t s = 0; s < roots.size(); ++s) {

@@ -18,13 +18,14 @@ namespace scenelabel {
 struct ExportOptions {
   std::string format = "coco";  // a name from registry.h
   std::filesystem::path out;
+  std::vector<std::string> scenes;      // the scenes to export, by folder name; empty = all
   std::vector<std::string> val_scenes;  // scene folder names that go to the val split
   double val_fraction = 0.0;            // else this fraction of the scenes (the last ones by name)
   int every = 1;                        // every n-th labelled frame of each scene
   double min_visible_fraction = 0.0;    // objects less visible than this are left out
   bool overwrite = false;
 
-  void Validate() const;  // throws InputError naming the option
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct ExportResult {

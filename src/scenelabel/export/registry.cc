@@ -34,8 +34,7 @@ std::string ExportFormatNames(const std::string& separator) {
 const ExportFormatInfo& FindExportFormat(const std::string& name) {
   for (const ExportFormatInfo& f : ExportFormats())
     if (f.name == name) return f;
-  throw InputError("--format", "",
-                   "expected one of " + ExportFormatNames(", ") + ", got '" + name + "'");
+  throw OptionError("format", "one of " + ExportFormatNames(", ") + ", got '" + name + "'");
 }
 
 }  // namespace scenelabel

@@ -40,6 +40,7 @@ ImportResult WriteFramePairs(const FramePairImport& input, const fs::path& targe
   intrinsics.camera_model = "pinhole";
 
   SceneWriter writer(target, options.force, has_color, /*has_confidence=*/false);
+  if (options.keep_annotations) writer.KeepExistingAnnotations();
   Progress progress("frames", static_cast<long long>(kept.size()));
   tbb::parallel_for(size_t{0}, kept.size(), [&](size_t i) {
     const FramePair& pair = kept[i];

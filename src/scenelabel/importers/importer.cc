@@ -12,27 +12,20 @@ namespace fs = std::filesystem;
 void ImportOptions::Validate() const {
   if (format != "auto" && format != "stray" && format != "tum" && format != "redwood" &&
       format != "7scenes") {
-    throw InputError("", "--format",
-                     "expected auto, stray, tum, redwood or 7scenes, got '" + format + "'");
+    throw OptionError("format", "auto, stray, tum, redwood or 7scenes, got '" + format + "'");
   }
-  if (every < 1) {
-    throw InputError("", "--every", "expected a positive integer, got " + std::to_string(every));
-  }
-  if (confidence < 0 || confidence > 2) {
-    throw InputError("", "--confidence", "expected 0, 1 or 2, got " + std::to_string(confidence));
-  }
-  if ((width > 0) != (height > 0) || width < 0 || height < 0) {
-    throw InputError("", "--width/--height", "expected both positive or both omitted");
-  }
-  if (jpeg_quality < 1 || jpeg_quality > 100) {
-    throw InputError("", "--jpeg-quality", "expected 1..100, got " + std::to_string(jpeg_quality));
-  }
-  if (!tum_preset.empty() && tum_preset != "fr1" && tum_preset != "fr2" && tum_preset != "fr3") {
-    throw InputError("", "--tum-preset", "expected fr1, fr2 or fr3, got '" + tum_preset + "'");
-  }
-  if (!(fps > 0)) throw InputError("", "--fps", "expected a positive frame rate");
+  if (every < 1) throw OptionError("every", "a positive integer, got " + std::to_string(every));
+  if (confidence < 0 || confidence > 2)
+    throw OptionError("confidence", "0, 1 or 2, got " + std::to_string(confidence));
+  if ((width > 0) != (height > 0) || width < 0 || height < 0)
+    throw OptionError("size", "width and height both positive or both omitted");
+  if (jpeg_quality < 1 || jpeg_quality > 100)
+    throw OptionError("jpeg_quality", "1..100, got " + std::to_string(jpeg_quality));
+  if (!tum_preset.empty() && tum_preset != "fr1" && tum_preset != "fr2" && tum_preset != "fr3")
+    throw OptionError("tum_preset", "fr1, fr2 or fr3, got '" + tum_preset + "'");
+  if (!(fps > 0)) throw OptionError("fps", "a positive frame rate");
   if (!intrinsics.empty() && !fs::exists(intrinsics)) {
-    throw InputError(intrinsics.string(), "--intrinsics", "file not found");
+    throw InputError(intrinsics.string(), "", "file not found");
   }
 }
 

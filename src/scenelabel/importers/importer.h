@@ -28,6 +28,8 @@ struct ImportOptions {
   bool no_poses = false;
   // Replace an existing scene folder instead of skipping it.
   bool force = false;
+  // With force: keep the replaced scene's annotations.json instead of the capture's.
+  bool keep_annotations = false;
   int jpeg_quality = 90;
   // Name of the scene folder in the dataset; empty = the capture folder's name.
   std::string scene_name;
@@ -35,7 +37,7 @@ struct ImportOptions {
   double fps = 60.0;
 
   // Throws InputError naming the option when a value is out of range.
-  void Validate() const;
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct ImportResult {

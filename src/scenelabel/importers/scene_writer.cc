@@ -43,6 +43,15 @@ void SceneWriter::Finish(const std::vector<FrameRecord>& frames, const CameraInt
     CreateDirectories(layout_.GroundTruthDir());
     WriteFramesCsv(layout_.GroundTruthFrames(), *ground_truth);
   }
+  const SceneLayout existing(staged_.target());
+  if (keep_annotations_ && fs::exists(existing.Annotations())) {
+    ReadAnnotations(existing.Annotations());  // the user's file must be whole to be kept
+    for (const fs::path& file :
+         {existing.Annotations(), fs::path(existing.Annotations().string() + ".bak")}) {
+      if (fs::exists(file))
+        fs::copy_file(file, layout_.root / file.filename(), fs::copy_options::overwrite_existing);
+    }
+  }
   staged_.Commit();
   // The class list belongs to the dataset folder; an existing one is the user's and is kept.
   const fs::path dataset_metadata = staged_.target().parent_path() / "metadata.json";

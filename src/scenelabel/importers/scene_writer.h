@@ -36,6 +36,10 @@ class SceneWriter {
   void CopyCaptureExtras(const std::filesystem::path& capture,
                          const std::vector<FrameRecord>& kept);
 
+  // When the scene being replaced has an annotations.json (the user's boxes), it and its .bak go
+  // into the new scene instead of the capture's, in the same atomic swap.
+  void KeepExistingAnnotations() { keep_annotations_ = true; }
+
   // Writes frames.csv, camera_intrinsics.json, capture.json and (when given) ground truth poses,
   // then renames the staging folder into place.
   void Finish(const std::vector<FrameRecord>& frames, const CameraIntrinsics& intrinsics,
@@ -45,6 +49,7 @@ class SceneWriter {
   StagedDir staged_;
   std::filesystem::path metadata_source_;
   SceneLayout layout_;
+  bool keep_annotations_ = false;
 };
 
 // Identity poses for the same frames and timestamps (an import with --no-poses).

@@ -191,44 +191,82 @@ bool LooksLikeStray(const fs::path& capture) {
          fs::is_directory(capture / "depth");
 }
 
+namespace {
+
+// Opens rgb.mp4 and checks that it has one frame per odometry row.
+std::unique_ptr<VideoReader> OpenStrayVideo(const fs::path& capture, const StrayFiles& files,
+                                            const ImportOptions& options) {
+  const fs::path video_path = capture / "rgb.mp4";
+  VideoReader::Options video_options;
+  video_options.output_width = options.width;
+  video_options.output_height = options.height;
+  auto video = std::make_unique<VideoReader>(video_path, video_options);
+  const long long n = video->frame_count();
+  const size_t rows = files.odometry.size();
+  if (n >= 0 && n != static_cast<long long>(rows)) {
+    throw InputError(
+        video_path.string(), "",
+        "expected " + std::to_string(rows) + " frames (one per row of " +
+            (capture / "odometry.csv").string() + "), got " + std::to_string(n) +
+            (n < static_cast<long long>(rows)
+                 ? "; frames " + FrameStem(files.odometry[n].frame) + " onwards have no video frame"
+                 : ""));
+  }
+  return video;
+}
+
+// A depth-only capture's frame rate: the median step between odometry timestamps, else `fps`.
+double FpsFromOdometry(const std::vector<FrameRecord>& odometry, double fps) {
+  if (odometry.size() < 2 || odometry.back().timestamp <= odometry.front().timestamp) return fps;
+  std::vector<double> steps;
+  for (size_t i = 1; i < odometry.size(); ++i)
+    steps.push_back(odometry[i].timestamp - odometry[i - 1].timestamp);
+  std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+  return steps[steps.size() / 2] > 0 ? std::round(1.0 / steps[steps.size() / 2]) : fps;
+}
+
+// The scene's cameras: camera_matrix.csv (or --intrinsics) at the video's size, scaled to the
+// imported colour size; for a depth-only capture the colour camera is the depth camera itself.
+CameraIntrinsics StrayIntrinsics(const StrayFiles& files, const ImportOptions& options,
+                                 const VideoReader* video, const cv::Size& depth_size, double fps) {
+  const int video_width = video ? video->width() : kStrayVideoWidth;
+  const int video_height = video ? video->height() : kStrayVideoHeight;
+  PinholeCamera video_camera;
+  video_camera.width = video_width;
+  video_camera.height = video_height;
+  video_camera.fx = files.camera_matrix(0, 0);
+  video_camera.fy = files.camera_matrix(1, 1);
+  video_camera.cx = files.camera_matrix(0, 2);
+  video_camera.cy = files.camera_matrix(1, 2);
+  if (!options.intrinsics.empty()) {
+    video_camera = ReadIntrinsicsFile(options.intrinsics, video_width, video_height);
+  }
+  CameraIntrinsics intrinsics;
+  if (video) {
+    intrinsics.color =
+        (options.width > 0) ? video_camera.Scaled(options.width, options.height) : video_camera;
+  } else {
+    intrinsics.color = video_camera.Scaled(depth_size.width, depth_size.height);
+  }
+  intrinsics.depth_width = depth_size.width;
+  intrinsics.depth_height = depth_size.height;
+  intrinsics.fps = fps;
+  intrinsics.camera_model = "pinhole";
+  return intrinsics;
+}
+
+}  // namespace
+
 ImportResult ImportStray(const fs::path& capture, const fs::path& target,
                          const ImportOptions& options) {
   const StrayFiles files = InspectStray(capture, options);
-  const fs::path video_path = capture / "rgb.mp4";
   std::unique_ptr<VideoReader> video;
-  int video_width = kStrayVideoWidth;
-  int video_height = kStrayVideoHeight;
   double fps = options.fps;
   if (files.has_video) {
-    VideoReader::Options video_options;
-    video_options.output_width = options.width;
-    video_options.output_height = options.height;
-    video = std::make_unique<VideoReader>(video_path, video_options);
-    video_width = video->width();
-    video_height = video->height();
+    video = OpenStrayVideo(capture, files, options);
     if (video->fps() > 0) fps = video->fps();
-    if (video->frame_count() >= 0 &&
-        video->frame_count() != static_cast<long long>(files.odometry.size())) {
-      const long long n = video->frame_count();
-      const size_t rows = files.odometry.size();
-      throw InputError(
-          video_path.string(), "",
-          "expected " + std::to_string(rows) + " frames (one per row of " +
-              (capture / "odometry.csv").string() + "), got " + std::to_string(n) +
-              (n < static_cast<long long>(rows) ? "; frames " + FrameStem(files.odometry[n].frame) +
-                                                      " onwards have no video frame"
-                                                : ""));
-    }
   } else {
-    if (files.odometry.size() > 1 &&
-        files.odometry.back().timestamp > files.odometry.front().timestamp) {
-      std::vector<double> steps;
-      for (size_t i = 1; i < files.odometry.size(); ++i) {
-        steps.push_back(files.odometry[i].timestamp - files.odometry[i - 1].timestamp);
-      }
-      std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-      if (steps[steps.size() / 2] > 0) fps = std::round(1.0 / steps[steps.size() / 2]);
-    }
+    fps = FpsFromOdometry(files.odometry, fps);
     LogWarning((capture / "rgb.mp4").string() +
                " not found: importing a depth-only scene (no colour images)");
   }
@@ -240,33 +278,14 @@ ImportResult ImportStray(const fs::path& capture, const fs::path& target,
     if (keep[i]) kept.push_back(files.odometry[i]);
   }
   const cv::Mat first_depth = LoadDepth(files, files.odometry.front().frame, cv::Size());
-
-  CameraIntrinsics intrinsics;
-  PinholeCamera video_camera;
-  video_camera.width = video_width;
-  video_camera.height = video_height;
-  video_camera.fx = files.camera_matrix(0, 0);
-  video_camera.fy = files.camera_matrix(1, 1);
-  video_camera.cx = files.camera_matrix(0, 2);
-  video_camera.cy = files.camera_matrix(1, 2);
-  if (!options.intrinsics.empty()) {
-    video_camera = ReadIntrinsicsFile(options.intrinsics, video_width, video_height);
-  }
-  if (files.has_video) {
-    intrinsics.color =
-        (options.width > 0) ? video_camera.Scaled(options.width, options.height) : video_camera;
-  } else {
-    // Depth-only: the "colour" camera of the scene is the depth camera itself.
-    intrinsics.color = video_camera.Scaled(first_depth.cols, first_depth.rows);
-  }
-  intrinsics.depth_width = first_depth.cols;
-  intrinsics.depth_height = first_depth.rows;
-  intrinsics.fps = fps;
-  intrinsics.camera_model = "pinhole";
+  const CameraIntrinsics intrinsics =
+      StrayIntrinsics(files, options, video.get(), first_depth.size(), fps);
 
   SceneWriter writer(target, options.force, files.has_video, files.has_confidence);
+  if (options.keep_annotations) writer.KeepExistingAnnotations();
   WriteDepthFrames(files, kept, first_depth.size(), options, writer);
-  if (video) WriteColorFrames(video_path, files.odometry, keep, options, video.get(), writer);
+  if (video)
+    WriteColorFrames(capture / "rgb.mp4", files.odometry, keep, options, video.get(), writer);
 
   writer.CopyCaptureExtras(capture, kept);
   CaptureInfo info;

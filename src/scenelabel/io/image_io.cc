@@ -185,9 +185,19 @@ void WriteJpeg(const fs::path& path, const cv::Mat& bgr, int quality) {
   WriteBytes(path, EncodeJpeg(bgr, quality));
 }
 
-cv::Mat ReadNpyDepth(const fs::path& path) {
-  const std::vector<unsigned char> bytes = ReadBytes(path);
-  const std::string p = path.string();
+namespace {
+
+// What an .npy header says: the element type (<f4, <f8 or <u2), the 2D shape and where the data
+// begins.
+struct NpyHeader {
+  size_t element_bytes = 0;
+  int rows = 0, cols = 0;
+  size_t data_start = 0;
+};
+
+// The header's text (the Python dict literal) after the magic and the header length.
+std::string NpyHeaderText(const std::vector<unsigned char>& bytes, const std::string& p,
+                          size_t* data_start) {
   if (bytes.size() < 10 || std::string(bytes.begin() + 1, bytes.begin() + 6) != "NUMPY") {
     throw InputError(p, "", "expected a .npy file (magic '\\x93NUMPY')");
   }
@@ -204,8 +214,13 @@ cv::Mat ReadNpyDepth(const fs::path& path) {
     offset = 12;
   }
   if (offset + header_len > bytes.size()) throw InputError(p, "", "truncated .npy header");
-  const std::string header(bytes.begin() + offset, bytes.begin() + offset + header_len);
-  const size_t data_start = offset + header_len;
+  *data_start = offset + header_len;
+  return std::string(bytes.begin() + offset, bytes.begin() + offset + header_len);
+}
+
+NpyHeader ParseNpyHeader(const std::vector<unsigned char>& bytes, const std::string& p) {
+  NpyHeader out;
+  const std::string header = NpyHeaderText(bytes, p, &out.data_start);
   auto value_of = [&](const std::string& key) {
     const size_t k = header.find("'" + key + "'");
     if (k == std::string::npos) throw InputError(p, "header", "missing '" + key + "'");
@@ -229,46 +244,57 @@ cv::Mat ReadNpyDepth(const fs::path& path) {
     if (d.empty()) continue;
     const auto v = ParseInt(d);
     // A depth map is at most 100000 pixels a side: larger shapes overflowed the size check
-    // below (found by fuzzing) and would have read past the data.
+    // in ReadNpyDepth (found by fuzzing) and would have read past the data.
     if (!v || *v <= 0 || *v > 100000)
       throw InputError(p, "header", "bad shape '" + shape_text + "'");
     shape.push_back(*v);
   }
   if (shape.size() != 2) throw InputError(p, "header", "expected a 2D depth array");
-  const int rows = static_cast<int>(shape[0]);
-  const int cols = static_cast<int>(shape[1]);
-  size_t elem = 0;
+  out.rows = static_cast<int>(shape[0]);
+  out.cols = static_cast<int>(shape[1]);
   if (descr == "<f4")
-    elem = 4;
+    out.element_bytes = 4;
   else if (descr == "<f8")
-    elem = 8;
+    out.element_bytes = 8;
   else if (descr == "<u2")
-    elem = 2;
+    out.element_bytes = 2;
   else
     throw InputError(p, "header", "expected dtype <f4, <f8 or <u2, got " + descr);
-  const size_t values = static_cast<size_t>(rows) * static_cast<size_t>(cols);
-  if (data_start + elem * values > bytes.size()) {
+  return out;
+}
+
+// Element i of the data in millimetres: <u2 is millimetres, <f4 and <f8 are metres.
+double NpyMillimetres(const unsigned char* data, size_t element_bytes, size_t i) {
+  if (element_bytes == 2) {
+    uint16_t v;
+    std::memcpy(&v, data + 2 * i, 2);
+    return v;
+  }
+  if (element_bytes == 4) {
+    float v;
+    std::memcpy(&v, data + 4 * i, 4);
+    return 1000.0 * v;
+  }
+  double v;
+  std::memcpy(&v, data + 8 * i, 8);
+  return 1000.0 * v;
+}
+
+}  // namespace
+
+cv::Mat ReadNpyDepth(const fs::path& path) {
+  const std::vector<unsigned char> bytes = ReadBytes(path);
+  const std::string p = path.string();
+  const NpyHeader h = ParseNpyHeader(bytes, p);
+  const size_t values = static_cast<size_t>(h.rows) * static_cast<size_t>(h.cols);
+  if (h.data_start + h.element_bytes * values > bytes.size()) {
     throw InputError(p, "", "expected " + std::to_string(values) + " values, file is truncated");
   }
-  cv::Mat depth_mm(rows, cols, CV_16UC1);
-  const unsigned char* data = bytes.data() + data_start;
-  for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < cols; ++c) {
-      const size_t i = static_cast<size_t>(r) * cols + c;
-      double mm = 0;
-      if (elem == 2) {
-        uint16_t v;
-        std::memcpy(&v, data + 2 * i, 2);
-        mm = v;
-      } else if (elem == 4) {
-        float v;
-        std::memcpy(&v, data + 4 * i, 4);
-        mm = 1000.0 * v;
-      } else {
-        double v;
-        std::memcpy(&v, data + 8 * i, 8);
-        mm = 1000.0 * v;
-      }
+  cv::Mat depth_mm(h.rows, h.cols, CV_16UC1);
+  const unsigned char* data = bytes.data() + h.data_start;
+  for (int r = 0; r < h.rows; ++r) {
+    for (int c = 0; c < h.cols; ++c) {
+      const double mm = NpyMillimetres(data, h.element_bytes, static_cast<size_t>(r) * h.cols + c);
       depth_mm.at<uint16_t>(r, c) =
           std::isfinite(mm) && mm > 0 && mm < 65535 ? static_cast<uint16_t>(std::lround(mm)) : 0;
     }

@@ -117,6 +117,49 @@ struct SceneLayout {
   std::filesystem::path FindMetadata() const;
   // A scene's name: its folder's name.
   std::string Name() const;
+  // `scenelabel batch`'s record that a stage succeeded on the scene: .stamps/<stage>.json.
+  std::filesystem::path StampsDir() const { return root / ".stamps"; }
+  std::filesystem::path Stamp(const std::string& stage) const {
+    return StampsDir() / (stage + ".json");
+  }
+};
+
+// What `scenelabel batch` keeps in a dataset folder, under <dataset>/.batch (hidden, so never a
+// scene): the lock, the config and scene list of the batch, per-task logs and state, the Slurm
+// scripts and job ids, the file-hash cache and the export's stamp.
+struct BatchLayout {
+  std::filesystem::path dataset;
+
+  explicit BatchLayout(std::filesystem::path dataset_root) : dataset(std::move(dataset_root)) {}
+
+  std::filesystem::path Root() const { return dataset / ".batch"; }
+  std::filesystem::path Lock() const { return Root() / "lock"; }
+  std::filesystem::path Config() const { return Root() / "config.json"; }
+  std::filesystem::path Scenes() const { return Root() / "scenes.json"; }
+  // The file-hash cache of one scene's inputs (and of the dataset-wide task).
+  std::filesystem::path HashCache(const std::string& scene) const {
+    return Root() / "hashes" / (scene + ".json");
+  }
+  std::filesystem::path TaskDir(const std::string& scene) const { return Root() / "tasks" / scene; }
+  std::filesystem::path TaskLog(const std::string& scene, const std::string& stage) const {
+    return TaskDir(scene) / (stage + ".log");
+  }
+  std::filesystem::path TaskFailed(const std::string& scene, const std::string& stage) const {
+    return TaskDir(scene) / (stage + ".failed.json");
+  }
+  std::filesystem::path TaskRunning(const std::string& scene, const std::string& stage) const {
+    return TaskDir(scene) / (stage + ".running.json");
+  }
+  std::filesystem::path SlurmDir() const { return Root() / "slurm"; }
+  std::filesystem::path SlurmScript(const std::string& stage) const {
+    return SlurmDir() / (stage + ".sbatch");
+  }
+  std::filesystem::path SlurmJobs() const { return SlurmDir() / "jobs.json"; }
+  std::filesystem::path ExportStamp() const { return Root() / "export.stamp.json"; }
+  // The export's log, failure and running records sit in TaskDir(kDatasetTask).
+  static constexpr const char* kDatasetTask = "_dataset";
+  // Where the export writes unless the config says otherwise.
+  std::filesystem::path DefaultExportOut() const { return dataset / "export"; }
 };
 
 // metadata.json of a dataset folder (the file `import` writes beside its scenes).

@@ -270,9 +270,14 @@ void Summarize(const std::map<int, Accumulator>& by_class, const Accumulator& al
 
 }  // namespace
 
+void LabelEvalOptions::Validate() const {
+  if (gt_instances.empty() == labelme.empty())
+    throw OptionError("gt_instances/labelme", "exactly one ground truth");
+  if (min_pixels < 0) throw OptionError("min_pixels", "pixels >= 0");
+}
+
 LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& options) {
-  if (options.gt_instances.empty() == options.labelme.empty())
-    throw InputError("--gt/--labelme", "", "expected exactly one ground truth");
+  options.Validate();
   const LabelsLayout labels = SceneLayout(scene).Labels();
   std::map<int, Instance> instances;
   std::map<std::string, int> class_by_name;

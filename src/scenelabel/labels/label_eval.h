@@ -23,6 +23,8 @@ struct LabelEvalOptions {
   std::filesystem::path gt_instances;  // folder of instance PNGs, or
   std::filesystem::path labelme;       // folder of LabelMe JSON files
   long long min_pixels = 500;
+
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct ClassScore {

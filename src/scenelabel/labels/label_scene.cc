@@ -268,13 +268,12 @@ nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const F
 }  // namespace
 
 void LabelOptions::Validate() const {
-  if (every < 1) throw InputError("--every", "", "expected an integer >= 1");
-  if (!(min_fitness >= 0 && min_fitness <= 1))
-    throw InputError("--min-fitness", "", "expected a number in 0..1");
+  if (every < 1) throw OptionError("every", "an integer >= 1");
+  if (!(min_fitness >= 0 && min_fitness <= 1)) throw OptionError("min_fitness", "a number in 0..1");
   if (!(depth_check_m >= 0 && depth_check_m < 10))
-    throw InputError("--depth-check", "", "expected metres in [0, 10)");
-  if (!(fine.voxel_size >= 0.001 && fine.voxel_size <= 0.05))
-    throw InputError("--fine-voxel", "", "expected metres in 0.001..0.05");
+    throw OptionError("depth_check_m", "metres in [0, 10)");
+  ValidateNested("support", [this] { support.Validate(); });
+  ValidateNested("fine", [this] { fine.Validate(); });
 }
 
 LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {

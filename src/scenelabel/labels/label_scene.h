@@ -31,7 +31,7 @@ struct LabelOptions {
   double depth_check_m = 0.0;
   bool overwrite = true;  // replace an existing labels/ folder
 
-  void Validate() const;  // throws InputError naming the option
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct LabelResult {

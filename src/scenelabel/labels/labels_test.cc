@@ -8,9 +8,11 @@
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/labels/label_files.h"
+#include "scenelabel/labels/label_scene.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
 #include "scenelabel/util/text.h"
+#include "testing/testing.h"
 
 namespace scenelabel {
 namespace {
@@ -247,6 +249,23 @@ TEST_F(FrameLabelerGolden, LabelFilesFollowFormatsAndReadBack) {
     EXPECT_NE(std::string(e.what()).find("line 2"), std::string::npos);
   }
   std::filesystem::remove_all(dir);
+}
+
+TEST(LabelOptions, DefaultsPassAndNestedFieldsAreNamed) {
+  auto rejected = [](const LabelOptions& o) { return testing::FieldRejected(o); };
+  LabelOptions o;
+  EXPECT_EQ(rejected(o), "");
+  o.fine.voxel_size = 0.5;
+  EXPECT_EQ(rejected(o), "fine.voxel_size");
+  o = LabelOptions();
+  o.fine.min_weight = 0;
+  EXPECT_EQ(rejected(o), "fine.min_weight");
+  o = LabelOptions();
+  o.support.max_normal_deg = 90;
+  EXPECT_EQ(rejected(o), "support.max_normal_deg");
+  o = LabelOptions();
+  o.min_fitness = -0.1;
+  EXPECT_EQ(rejected(o), "min_fitness");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <tbb/parallel_pipeline.h>
 
 #include <Eigen/Eigenvalues>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -38,6 +39,30 @@ bool OnPlane(const Plane& plane, const Eigen::Vector3d& p, const Eigen::Vector3d
 }
 
 }  // namespace
+
+void SupportOptions::Validate() const {
+  if (!(shell_m > 0 && shell_m <= 1)) throw OptionError("shell_m", "metres in (0, 1]");
+  if (!(inlier_m > 0 && inlier_m <= 0.2)) throw OptionError("inlier_m", "metres in (0, 0.2]");
+  if (!(max_normal_deg > 0 && max_normal_deg < 90))
+    throw OptionError("max_normal_deg", "degrees in (0, 90)");
+  if (!(min_shell_fraction >= 0 && min_shell_fraction <= 1))
+    throw OptionError("min_shell_fraction", "a fraction in 0..1");
+  if (max_planes < 0 || max_planes > 10) throw OptionError("max_planes", "an integer in 0..10");
+}
+
+void RefineOptions::Validate() const {
+  if (!(voxel_size >= 0.001 && voxel_size <= 0.05))
+    throw OptionError("voxel_size", "metres in 0.001..0.05");
+  if (!(truncation_voxels >= 1.5 && truncation_voxels <= 20))
+    throw OptionError("truncation_voxels", "voxels in 1.5..20");
+  if (!(margin_m >= 0 && margin_m <= 1)) throw OptionError("margin_m", "metres in 0..1");
+  if (!(min_weight >= 1)) throw OptionError("min_weight", "a number >= 1");
+  if (!(simplify_error_m >= 0 && simplify_error_m <= 0.01))
+    throw OptionError("simplify_error_m", "metres in 0..0.01");
+  if (!(max_depth > 0 && max_depth <= 20)) throw OptionError("max_depth", "metres in (0, 20]");
+  if (confidence_threshold < 0 || confidence_threshold > 2)
+    throw OptionError("confidence_threshold", "0, 1 or 2");
+}
 
 std::vector<Plane> FindSupportPlanes(const Mesh& scene, const OrientedBox& box,
                                      const SupportOptions& options) {
@@ -121,6 +146,7 @@ std::vector<char> OnSupport(const Mesh& mesh, const std::vector<Plane>& planes,
 
 size_t RemoveSupport(LabelMesh* mesh, const Annotations& annotations,
                      const SupportOptions& options) {
+  options.Validate();
   if (!mesh->mesh.HasNormals()) mesh->mesh.ComputeVertexNormals();
   size_t released = 0;
   for (size_t k = 0; k < annotations.boxes.size(); ++k) {
@@ -139,20 +165,16 @@ size_t RemoveSupport(LabelMesh* mesh, const Annotations& annotations,
   return released;
 }
 
-RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>& poses,
-                          const std::vector<char>& use, const Annotations& annotations,
-                          const RefineOptions& options, const SupportOptions* support,
-                          LabelMesh* mesh) {
-  const auto start = std::chrono::steady_clock::now();
-  SL_CHECK(static_cast<int>(poses.size()) == frames.size());
-  SL_CHECK(use.size() == poses.size());
-  const int num_boxes = static_cast<int>(annotations.boxes.size());
-  RefineStats stats;
-  if (num_boxes == 0) return stats;
-  if (!mesh->mesh.HasNormals()) mesh->mesh.ComputeVertexNormals();
+namespace {
 
-  std::vector<std::unique_ptr<TsdfVolume>> volumes;
-  std::vector<std::array<Eigen::Vector3d, 8>> regions;
+// One box's fine volume, bounded by its box grown by the margin, and that grown box's corners.
+struct BoxVolume {
+  std::unique_ptr<TsdfVolume> volume;
+  std::array<Eigen::Vector3d, 8> region;
+};
+
+std::vector<BoxVolume> BoxVolumes(const Annotations& annotations, const RefineOptions& options) {
+  std::vector<BoxVolume> volumes;
   for (const BoxAnnotation& b : annotations.boxes) {
     TsdfOptions o;
     o.voxel_size = options.voxel_size;
@@ -160,33 +182,41 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
     o.max_depth = options.max_depth;
     o.allocation_stride = 1;
     o.bounds = b.box.WorldBounds(options.margin_m);
-    volumes.push_back(std::make_unique<TsdfVolume>(o));
     OrientedBox grown = b.box;
     grown.dimensions += Eigen::Vector3d::Constant(2 * options.margin_m);
-    regions.push_back(grown.Corners());
+    volumes.push_back({std::make_unique<TsdfVolume>(o), grown.Corners()});
   }
-  const PinholeCamera& depth_camera = frames.depth_camera();
-  // Whether box k's region may be seen by frame i: some corner in front and the projected
-  // corners' bounds overlapping the image.
-  auto in_view = [&](int k, const Rigid3d& world_from_camera) {
-    const Rigid3d camera_from_world = world_from_camera.Inverse();
-    double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
-    for (const Eigen::Vector3d& c : regions[k]) {
-      const Eigen::Vector3d q = camera_from_world * c;
-      if (q.z() < 0.05) return true;  // too close to judge: fuse it
-      const Eigen::Vector2d uv = depth_camera.Project(q);
-      u0 = std::min(u0, uv.x());
-      v0 = std::min(v0, uv.y());
-      u1 = std::max(u1, uv.x());
-      v1 = std::max(v1, uv.y());
-    }
-    return u1 >= 0 && v1 >= 0 && u0 < depth_camera.width && v0 < depth_camera.height;
-  };
+  return volumes;
+}
 
+// Whether a region may be seen by a camera at `world_from_camera`: some corner in front and the
+// projected corners' bounds overlapping the image.
+bool RegionInView(const std::array<Eigen::Vector3d, 8>& region, const PinholeCamera& camera,
+                  const Rigid3d& world_from_camera) {
+  const Rigid3d camera_from_world = world_from_camera.Inverse();
+  double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
+  for (const Eigen::Vector3d& c : region) {
+    const Eigen::Vector3d q = camera_from_world * c;
+    if (q.z() < 0.05) return true;  // too close to judge: fuse it
+    const Eigen::Vector2d uv = camera.Project(q);
+    u0 = std::min(u0, uv.x());
+    v0 = std::min(v0, uv.y());
+    u1 = std::max(u1, uv.x());
+    v1 = std::max(v1, uv.y());
+  }
+  return u1 >= 0 && v1 >= 0 && u0 < camera.width && v0 < camera.height;
+}
+
+// Fuses every used frame's depth into each box volume that may see it: frames are read in
+// parallel and fused in order, boxes in parallel.
+void FuseBoxVolumes(const SceneFrames& frames, const std::vector<Rigid3d>& poses,
+                    const std::vector<char>& use, std::vector<BoxVolume>* volumes) {
   struct Item {
     int index = -1;
     cv::Mat depth;
   };
+  const PinholeCamera& depth_camera = frames.depth_camera();
+  const int num_boxes = static_cast<int>(volumes->size());
   int next = 0;
   const int n = frames.size();
   tbb::parallel_pipeline(
@@ -202,42 +232,48 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
         return Item{i, frames.LoadDepth(i)};
       }) & tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, [&](const Item& item) {
         tbb::parallel_for(0, num_boxes, [&](int k) {
-          if (!in_view(k, poses[item.index])) return;
-          volumes[k]->Integrate(item.depth, depth_camera, cv::Mat(), PinholeCamera(),
-                                poses[item.index]);
+          BoxVolume& bv = (*volumes)[k];
+          if (!RegionInView(bv.region, depth_camera, poses[item.index])) return;
+          bv.volume->Integrate(item.depth, depth_camera, cv::Mat(), PinholeCamera(),
+                               poses[item.index]);
         });
       }));
+}
 
-  // Replace each box's coarse triangles by the fine ones that meet the box.
-  std::vector<Mesh> fine(num_boxes);
-  tbb::parallel_for(0, num_boxes, [&](int k) {
-    Mesh m = volumes[k]->ExtractMesh(options.min_weight);
-    volumes[k].reset();
-    const OrientedBox& box = annotations.boxes[k].box;
-    std::vector<char> keep(m.triangles.size(), 0);
-    for (size_t t = 0; t < m.triangles.size(); ++t) {
-      const Eigen::Vector3i& tri = m.triangles[t];
-      keep[t] =
-          box.MeetsTriangle(m.vertices[tri.x()].cast<double>(), m.vertices[tri.y()].cast<double>(),
-                            m.vertices[tri.z()].cast<double>());
-    }
-    if (support) {
-      const std::vector<Plane> planes = FindSupportPlanes(mesh->mesh, box, *support);
-      const std::vector<char> on = OnSupport(m, planes, keep, *support);
-      for (size_t t = 0; t < keep.size(); ++t) keep[t] = keep[t] && !on[t];
-    }
-    fine[k] = m.SelectTriangles(keep);
-    if (options.simplify_error_m > 0 && fine[k].triangles.size() > 1000)
-      fine[k] = SimplifyMesh(fine[k], fine[k].triangles.size() / 4, options.simplify_error_m);
-  });
+// A box's fine mesh: the triangles of its volume that meet the box, less those on the support
+// planes (when `support` is given) found in the coarse `scene`, simplified when large.
+Mesh FineBoxMesh(const TsdfVolume& volume, const OrientedBox& box, const Mesh& scene,
+                 const RefineOptions& options, const SupportOptions* support) {
+  const Mesh m = volume.ExtractMesh(options.min_weight);
+  std::vector<char> keep(m.triangles.size(), 0);
+  for (size_t t = 0; t < m.triangles.size(); ++t) {
+    const Eigen::Vector3i& tri = m.triangles[t];
+    keep[t] =
+        box.MeetsTriangle(m.vertices[tri.x()].cast<double>(), m.vertices[tri.y()].cast<double>(),
+                          m.vertices[tri.z()].cast<double>());
+  }
+  if (support) {
+    const std::vector<Plane> planes = FindSupportPlanes(scene, box, *support);
+    const std::vector<char> on = OnSupport(m, planes, keep, *support);
+    for (size_t t = 0; t < keep.size(); ++t) keep[t] = keep[t] && !on[t];
+  }
+  Mesh fine = m.SelectTriangles(keep);
+  if (options.simplify_error_m > 0 && fine.triangles.size() > 1000)
+    fine = SimplifyMesh(fine, fine.triangles.size() / 4, options.simplify_error_m);
+  return fine;
+}
+
+// Replaces the coarse triangles each refined box owns by its fine mesh.
+void ReplaceCoarseTriangles(std::vector<Mesh>* fine, LabelMesh* mesh, RefineStats* stats) {
+  const int num_boxes = static_cast<int>(fine->size());
   std::vector<char> keep(mesh->owner.size(), 1);
   std::vector<char> refined(num_boxes, 0);
-  for (int k = 0; k < num_boxes; ++k) refined[k] = !fine[k].triangles.empty();
+  for (int k = 0; k < num_boxes; ++k) refined[k] = !(*fine)[k].triangles.empty();
   for (size_t t = 0; t < keep.size(); ++t) {
     const int k = mesh->owner[t];
     if (k >= 0 && refined[k]) {
       keep[t] = 0;
-      ++stats.coarse_triangles_replaced;
+      ++stats->coarse_triangles_replaced;
     }
   }
   LabelMesh out;
@@ -246,15 +282,42 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
     if (keep[t]) out.owner.push_back(mesh->owner[t]);
   for (int k = 0; k < num_boxes; ++k) {
     if (!refined[k]) continue;
-    Mesh& m = fine[k];
+    Mesh& m = (*fine)[k];
     if (out.mesh.HasColors() && !m.HasColors())
       m.colors.assign(m.vertices.size(), Eigen::Vector3f(0.5f, 0.5f, 0.5f));
     out.mesh.Append(m);
     out.owner.insert(out.owner.end(), m.triangles.size(), k);
-    stats.fine_triangles += m.triangles.size();
-    ++stats.boxes_refined;
+    stats->fine_triangles += m.triangles.size();
+    ++stats->boxes_refined;
   }
   *mesh = std::move(out);
+}
+
+}  // namespace
+
+RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>& poses,
+                          const std::vector<char>& use, const Annotations& annotations,
+                          const RefineOptions& options, const SupportOptions* support,
+                          LabelMesh* mesh) {
+  const auto start = std::chrono::steady_clock::now();
+  options.Validate();
+  if (support) support->Validate();
+  SL_CHECK(static_cast<int>(poses.size()) == frames.size());
+  SL_CHECK(use.size() == poses.size());
+  const int num_boxes = static_cast<int>(annotations.boxes.size());
+  RefineStats stats;
+  if (num_boxes == 0) return stats;
+  if (!mesh->mesh.HasNormals()) mesh->mesh.ComputeVertexNormals();
+
+  std::vector<BoxVolume> volumes = BoxVolumes(annotations, options);
+  FuseBoxVolumes(frames, poses, use, &volumes);
+  std::vector<Mesh> fine(num_boxes);
+  tbb::parallel_for(0, num_boxes, [&](int k) {
+    fine[k] =
+        FineBoxMesh(*volumes[k].volume, annotations.boxes[k].box, mesh->mesh, options, support);
+    volumes[k].volume.reset();
+  });
+  ReplaceCoarseTriangles(&fine, mesh, &stats);
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return stats;
 }

@@ -33,6 +33,8 @@ struct SupportOptions {
   double max_normal_deg = 35.0;      // normal agreement of a support point
   double min_shell_fraction = 0.15;  // a plane must hold this much of the shell
   int max_planes = 3;
+
+  void Validate() const;  // throws OptionError naming the field
 };
 
 // Planes that carry at least min_shell_fraction of the scene vertices in the shell around `box`
@@ -54,6 +56,8 @@ struct RefineOptions {
   double simplify_error_m = 0.0003;
   double max_depth = 3.0;
   int confidence_threshold = 2;
+
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct RefineStats {

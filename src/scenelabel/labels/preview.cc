@@ -131,10 +131,13 @@ void DrawLabels(const std::map<int, std::string>& names, PreviewFrame* f) {
   }
 }
 
+void PreviewOptions::Validate() const {
+  if (every < 1) throw OptionError("every", "an integer >= 1");
+  if (!(scale > 0.05 && scale <= 1)) throw OptionError("scale", "a factor in (0.05, 1]");
+}
+
 PreviewResult PreviewScene(const fs::path& scene, const PreviewOptions& options) {
-  if (options.every < 1) throw InputError("--every", "", "expected an integer >= 1");
-  if (!(options.scale > 0.05 && options.scale <= 1))
-    throw InputError("--scale", "", "expected a factor in (0.05, 1]");
+  options.Validate();
   const SceneLayout layout(scene);
   const LabelsLayout labels = layout.Labels();
   const CameraIntrinsics intrinsics = ReadCameraIntrinsics(layout.Intrinsics());

@@ -33,6 +33,8 @@ struct PreviewOptions {
   std::vector<int> frames;    // frame indices; empty = all labelled
   int every = 1;
   double scale = 0.5;  // output size relative to the colour frames
+
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct PreviewResult {

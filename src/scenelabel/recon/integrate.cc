@@ -18,13 +18,11 @@ namespace scenelabel {
 namespace fs = std::filesystem;
 
 void IntegrateOptions::Validate() const {
-  tsdf.Validate();
-  if (!(min_weight >= 1.0f)) throw InputError("--min-weight", "", "expected a number >= 1");
-  if (fuse_every < 1) throw InputError("--fuse-every", "", "expected an integer >= 1");
-  if (frames.confidence_threshold < 0 || frames.confidence_threshold > 2)
-    throw InputError("--confidence", "", "expected 0, 1 or 2");
-  if (!(mapping.keyframe_translation_m > 0))
-    throw InputError("--keyframe-distance", "", "expected metres > 0");
+  ValidateNested("tsdf", [this] { tsdf.Validate(); });
+  ValidateNested("frames", [this] { frames.Validate(); });
+  ValidateNested("mapping", [this] { mapping.Validate(); });
+  if (!(min_weight >= 1.0f)) throw OptionError("min_weight", "a number >= 1");
+  if (fuse_every < 1) throw OptionError("fuse_every", "an integer >= 1");
 }
 
 namespace {

@@ -21,7 +21,7 @@ struct IntegrateOptions {
   size_t min_component_triangles = 100;  // smaller disconnected mesh pieces are removed
   bool write_cloud = true;
 
-  void Validate() const;  // throws InputError naming the option
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct IntegrateResult {

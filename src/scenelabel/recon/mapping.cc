@@ -36,7 +36,35 @@ PoseMode ParsePoseMode(const std::string& name) {
   if (name == "keep") return PoseMode::kKeep;
   if (name == "refine") return PoseMode::kRefine;
   if (name == "slam") return PoseMode::kSlam;
-  throw InputError("--poses", "", "expected auto, keep, refine or slam, got '" + name + "'");
+  throw OptionError("mode", "auto, keep, refine or slam, got '" + name + "'");
+}
+
+void MappingOptions::Validate() const {
+  auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+  if (!positive(keyframe_translation_m)) throw OptionError("keyframe_translation_m", "metres > 0");
+  if (!(keyframe_rotation_deg > 0 && keyframe_rotation_deg <= 180))
+    throw OptionError("keyframe_rotation_deg", "degrees in (0, 180]");
+  if (keyframe_max_gap < 1) throw OptionError("keyframe_max_gap", "frames >= 1");
+  if (loop_candidates_per_keyframe < 0)
+    throw OptionError("loop_candidates_per_keyframe", "an integer >= 0");
+  if (min_appearance_matches < 6) throw OptionError("min_appearance_matches", "an integer >= 6");
+  for (const auto& [name, value] : {std::pair{"min_candidate_overlap", min_candidate_overlap},
+                                    {"min_fitness", min_fitness},
+                                    {"min_overlap", min_overlap}}) {
+    if (!(value >= 0 && value <= 1)) throw OptionError(name, "a fraction in 0..1");
+  }
+  for (const auto& [name, value] : {std::pair{"max_rmse_m", max_rmse_m},
+                                    {"registration_sigma_m", registration_sigma_m},
+                                    {"odometry_sigma_m", odometry_sigma_m},
+                                    {"odometry_sigma_deg", odometry_sigma_deg},
+                                    {"gravity_sigma_deg", gravity_sigma_deg}}) {
+    if (!positive(value)) throw OptionError(name, "a number > 0");
+  }
+  if (!(odometry_sigma_per_m >= 0 && std::isfinite(odometry_sigma_per_m)))
+    throw OptionError("odometry_sigma_per_m", "a number >= 0");
+  if (!(odometry_sigma_deg_per_m >= 0 && std::isfinite(odometry_sigma_deg_per_m)))
+    throw OptionError("odometry_sigma_deg_per_m", "a number >= 0");
+  ValidateNested("registration", [this] { registration.Validate(); });
 }
 
 namespace {
@@ -588,6 +616,7 @@ class Mapper {
 }  // namespace
 
 MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& options) {
+  options.Validate();
   return Mapper(frames, options).Run();
 }
 

@@ -14,7 +14,7 @@ namespace scenelabel {
 
 enum class PoseMode { kAuto, kKeep, kRefine, kSlam };
 const char* PoseModeName(PoseMode mode);
-PoseMode ParsePoseMode(const std::string& name);  // throws InputError("--poses", ...)
+PoseMode ParsePoseMode(const std::string& name);  // throws OptionError("mode", ...)
 
 struct MappingOptions {
   PoseMode mode = PoseMode::kAuto;  // auto: refine odometry, track when the scene has no poses,
@@ -39,6 +39,8 @@ struct MappingOptions {
   double odometry_sigma_deg = 0.1, odometry_sigma_deg_per_m = 1.0;
   double gravity_sigma_deg = 0.2;
   RegistrationOptions registration;
+
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct MappingEdge {

@@ -5,6 +5,8 @@
 #include <random>
 
 #include "scenelabel/recon/features.h"
+#include "scenelabel/recon/integrate.h"
+#include "scenelabel/recon/mapping.h"
 #include "scenelabel/recon/mesh_clean.h"
 #include "scenelabel/recon/pose_graph.h"
 #include "scenelabel/recon/registration.h"
@@ -13,6 +15,7 @@
 #include "scenelabel/recon/tsdf_volume.h"
 #include "scenelabel/render/ray_caster.h"
 #include "scenelabel/util/error.h"
+#include "testing/testing.h"
 
 namespace scenelabel {
 namespace {
@@ -103,13 +106,51 @@ TEST(TsdfVolume, EmptyDepthAddsNothingAndMeshIsEmpty) {
   EXPECT_TRUE(volume.ExtractMesh().triangles.empty());
 }
 
+using testing::FieldRejected;
+
 TEST(TsdfOptions, RejectsNonsense) {
   TsdfOptions o;
+  EXPECT_EQ(FieldRejected(o), "");
   o.voxel_size = 0;
-  EXPECT_THROW(o.Validate(), InputError);
+  EXPECT_EQ(FieldRejected(o), "voxel_size");
   o = TsdfOptions();
   o.max_depth = 0.05;
-  EXPECT_THROW(o.Validate(), InputError);
+  EXPECT_EQ(FieldRejected(o), "max_depth");
+}
+
+TEST(MappingOptions, DefaultsPassAndEachFieldIsNamed) {
+  MappingOptions o;
+  EXPECT_EQ(FieldRejected(o), "");
+  o.keyframe_translation_m = std::nan("");
+  EXPECT_EQ(FieldRejected(o), "keyframe_translation_m");
+  o = MappingOptions();
+  o.min_fitness = 1.5;
+  EXPECT_EQ(FieldRejected(o), "min_fitness");
+  o = MappingOptions();
+  o.gravity_sigma_deg = 0;
+  EXPECT_EQ(FieldRejected(o), "gravity_sigma_deg");
+  o = MappingOptions();
+  o.registration.iterations = {};
+  EXPECT_EQ(FieldRejected(o), "registration.iterations");
+  o = MappingOptions();
+  o.registration.max_depth = o.registration.min_depth;
+  EXPECT_EQ(FieldRejected(o), "registration.max_depth");
+}
+
+TEST(IntegrateOptions, NestedFieldsArePrefixed) {
+  IntegrateOptions o;
+  EXPECT_EQ(FieldRejected(o), "");
+  o.tsdf.truncation_voxels = 100;
+  EXPECT_EQ(FieldRejected(o), "tsdf.truncation_voxels");
+  o = IntegrateOptions();
+  o.frames.confidence_threshold = 3;
+  EXPECT_EQ(FieldRejected(o), "frames.confidence_threshold");
+  o = IntegrateOptions();
+  o.mapping.keyframe_max_gap = 0;
+  EXPECT_EQ(FieldRejected(o), "mapping.keyframe_max_gap");
+  o = IntegrateOptions();
+  o.fuse_every = 0;
+  EXPECT_EQ(FieldRejected(o), "fuse_every");
 }
 
 Rigid3d Pose(double yaw_deg, const Eigen::Vector3d& t) {

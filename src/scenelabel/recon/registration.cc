@@ -113,6 +113,23 @@ Rigid3d ToRigid(const Eigen::Matrix4d& m) { return Rigid3d::FromMatrix(m); }
 
 }  // namespace
 
+void RegistrationOptions::Validate() const {
+  if (!(min_depth >= 0)) throw OptionError("min_depth", "metres >= 0");
+  if (!(max_depth > min_depth && max_depth <= 20))
+    throw OptionError("max_depth", "metres in (min_depth, 20]");
+  if (!(depth_diff_max > 0 && depth_diff_max <= 1))
+    throw OptionError("depth_diff_max", "metres in (0, 1]");
+  if (iterations.empty() || iterations.size() > 8)
+    throw OptionError("iterations", "1..8 pyramid levels");
+  for (int n : iterations)
+    if (n < 0 || n > 1000) throw OptionError("iterations", "0..1000 iterations per level");
+  if (!(icp_voxel > 0 && icp_voxel <= 1)) throw OptionError("icp_voxel", "metres in (0, 1]");
+  if (!(inlier_distance > 0 && inlier_distance <= 1))
+    throw OptionError("inlier_distance", "metres in (0, 1]");
+  if (!(smooth_sigma_m >= 0 && smooth_sigma_m <= 1))
+    throw OptionError("smooth_sigma_m", "metres in 0..1");
+}
+
 struct RegistrationFrame::Impl {
   std::shared_ptr<o3d::geometry::RGBDImage> rgbd;
   std::vector<std::shared_ptr<o3d::geometry::PointCloud>> clouds;  // coarse to fine
@@ -121,6 +138,7 @@ struct RegistrationFrame::Impl {
 
 RegistrationFrame::RegistrationFrame(const RgbdFrame& input, const RegistrationOptions& options)
     : frame_(input), impl_(std::make_shared<Impl>()) {
+  options.Validate();
   o3d::utility::SetVerbosityLevel(o3d::utility::VerbosityLevel::Error);
   SL_CHECK(input.depth.type() == CV_32FC1);
   RgbdFrame frame = input;

@@ -34,6 +34,8 @@ struct RegistrationOptions {
   double icp_voxel = 0.02;                    // metres, finest ICP level
   double inlier_distance = 0.02;              // metres, for the depth check
   double smooth_sigma_m = 0.02;  // bilateral filter of the depth before registering (0 = off)
+
+  void Validate() const;  // throws OptionError naming the field
 };
 
 // Depth check of a relative pose: source pixels moved into the target camera.

@@ -36,8 +36,18 @@ void FilterDepthEdges(cv::Mat* depth_m, double relative) {
   }
 }
 
+void FrameLoadOptions::Validate() const {
+  if (confidence_threshold < 0 || confidence_threshold > 2)
+    throw OptionError("confidence_threshold", "0, 1 or 2");
+  if (!(min_depth >= 0)) throw OptionError("min_depth", "metres >= 0");
+  if (!(max_depth > min_depth && max_depth <= 20))
+    throw OptionError("max_depth", "metres in (min_depth, 20]");
+  if (max_working_width < 16) throw OptionError("max_working_width", "pixels >= 16");
+}
+
 SceneFrames::SceneFrames(const fs::path& scene, const FrameLoadOptions& options)
     : layout_(scene), options_(options) {
+  options.Validate();
   if (!fs::is_directory(scene))
     throw InputError(scene.string(), "", "expected a scene folder (run `scenelabel import`)");
   if (!fs::exists(layout_.Intrinsics()))

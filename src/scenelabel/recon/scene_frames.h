@@ -21,6 +21,8 @@ struct FrameLoadOptions {
   double max_depth = 3.0;
   bool filter_edges = true;     // drop depth pixels on depth discontinuities (flying pixels)
   int max_working_width = 320;  // registration runs at depth size, halved until this wide
+
+  void Validate() const;  // throws OptionError naming the field
 };
 
 class SceneFrames {

@@ -31,6 +31,8 @@ struct TrajectoryEvalOptions {
   double max_time_difference = 0.02;  // seconds, for timestamp association
   double rpe_distance_m = 1.0;        // segment length for RPE per metre
   double rpe_seconds = 1.0;           // segment duration for RPE per second
+
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct TrajectoryMetrics {

@@ -28,7 +28,7 @@ struct TsdfOptions {
   // When not empty, only blocks meeting these bounds (world frame) are allocated and fused.
   Eigen::AlignedBox3d bounds;
 
-  void Validate() const;  // throws InputError naming the option
+  void Validate() const;  // throws OptionError naming the field
 };
 
 class TsdfVolume {
@@ -71,8 +71,16 @@ class TsdfVolume {
   };
 
  private:
+  struct Frame;  // one frame's images, cameras and pose, as Integrate's steps share them
+
   static uint64_t Key(const Eigen::Vector3i& coord);
+  static Eigen::Vector3i CoordOfKey(uint64_t key);
   const Block* FindBlock(const Eigen::Vector3i& coord) const;
+  // Integrate's steps: the keys of the blocks the truncation band around each measured point
+  // touches, those blocks (allocated where new), and each voxel of a block updated.
+  std::vector<uint64_t> BandBlockKeys(const Frame& frame) const;
+  std::vector<Block*> AllocateBlocks(const std::vector<uint64_t>& keys);
+  void UpdateBlock(const Frame& frame, Block* block) const;
 
   TsdfOptions options_;
   std::vector<std::unique_ptr<Block>> blocks_;

@@ -340,8 +340,20 @@ class BoxFit {
 
 }  // namespace
 
+void FitOptions::Validate() const {
+  if (!(radius_m > 0 && radius_m <= 10)) throw OptionError("radius_m", "metres in (0, 10]");
+  if (!(support_tolerance_m > 0 && support_tolerance_m <= 0.5))
+    throw OptionError("support_tolerance_m", "metres in (0, 0.5]");
+  if (!(support_normal_deg > 0 && support_normal_deg < 90))
+    throw OptionError("support_normal_deg", "degrees in (0, 90)");
+  if (!(max_edge_m > 0 && max_edge_m <= 1)) throw OptionError("max_edge_m", "metres in (0, 1]");
+  if (!(footprint_clearance_m >= 0 && footprint_clearance_m <= 1))
+    throw OptionError("footprint_clearance_m", "metres in 0..1");
+}
+
 std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit& hit,
                                      const Eigen::Vector3d& up, const FitOptions& o) {
+  o.Validate();
   const Mesh& mesh = picker.mesh();
   if (hit.triangle < 0 || hit.triangle >= static_cast<int>(mesh.triangles.size()))
     return std::nullopt;

@@ -53,6 +53,8 @@ struct FitOptions {
   double support_normal_deg = 30.0;
   double max_edge_m = 0.045;            // larger gaps between surface points are not crossed
   double footprint_clearance_m = 0.03;  // the footprint ignores points this close to the support
+
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct FitResult {

@@ -16,6 +16,7 @@
 #include "scenelabel/studio/studio_input.h"
 #include "scenelabel/studio/view_camera.h"
 #include "scenelabel/synth/synth_scene.h"
+#include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
 #include "scenelabel/util/text.h"
 
@@ -497,6 +498,18 @@ TEST(StudioInput, KeysAndGesturesDoWhatTheReadmeSays) {
   EXPECT_FALSE(c.dragging());
   EXPECT_GT((doc.annotations().boxes[0].box.center - before.center).norm(), 0.01);
   EXPECT_EQ(doc.UndoName(), "move box");
+}
+
+TEST(FitOptions, DefaultsPassAndNonsenseIsNamed) {
+  FitOptions o;
+  EXPECT_NO_THROW(o.Validate());
+  o.max_edge_m = 0;
+  try {
+    o.Validate();
+    ADD_FAILURE() << "max_edge_m 0 passed";
+  } catch (const OptionError& e) {
+    EXPECT_EQ(e.field(), "max_edge_m");
+  }
 }
 
 }  // namespace

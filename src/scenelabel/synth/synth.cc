@@ -119,19 +119,104 @@ void WriteTruthFiles(const fs::path& root, const SynthWorld& world, const Rigid3
 }  // namespace
 
 void SynthOptions::Validate() const {
-  auto fail = [](const char* option, const std::string& expected) {
-    throw InputError("", option, "expected " + expected);
-  };
-  if (frames < 2 || frames > 100000) fail("--frames", "2..100000 frames");
-  if (objects < 1 || objects > 12) fail("--objects", "1..12 objects");
-  if (!(noise >= 0 && noise <= 10)) fail("--noise", "a factor in 0..10");
-  if (color_width < 16 || color_height < 16 || color_width % 2 || color_height % 2) {
-    fail("--width/--height", "even colour sizes of at least 16");
-  }
-  if (depth_width < 8 || depth_height < 8) fail("--depth-width/--depth-height", "at least 8");
-  if (!(fps > 0 && fps <= 240)) fail("--fps", "a frame rate in (0, 240]");
-  if (!(path_length_m > 0.1 && path_length_m < 100)) fail("--path-length", "0.1..100 m");
+  if (frames < 2 || frames > 100000) throw OptionError("frames", "2..100000 frames");
+  if (objects < 1 || objects > 12) throw OptionError("objects", "1..12 objects");
+  if (!(noise >= 0 && noise <= 10)) throw OptionError("noise", "a factor in 0..10");
+  if (color_width < 16 || color_height < 16 || color_width % 2 || color_height % 2)
+    throw OptionError("color_size", "even colour sizes of at least 16");
+  if (depth_width < 8 || depth_height < 8) throw OptionError("depth_size", "at least 8");
+  if (!(fps > 0 && fps <= 240)) throw OptionError("fps", "a frame rate in (0, 240]");
+  if (!(path_length_m > 0.1 && path_length_m < 100))
+    throw OptionError("path_length_m", "0.1..100 m");
 }
+
+namespace {
+
+// The capture's camera path: the true path above the floor, the ARKit world it is written in,
+// the true poses in that world and the drifting odometry the phone would report.
+struct SynthPoses {
+  std::vector<Rigid3d> floor_from_camera;
+  Rigid3d arkit_from_floor;
+  std::vector<Rigid3d> truth, odometry;
+};
+
+SynthPoses MakeSynthPoses(const SynthOptions& options) {
+  TrajectoryOptions trajectory_options;
+  trajectory_options.seed = options.seed;
+  trajectory_options.frames = options.frames;
+  trajectory_options.fps = options.fps;
+  trajectory_options.path_length_m = options.path_length_m;
+  SynthPoses poses;
+  poses.floor_from_camera = MakeHandheldTrajectory(trajectory_options);
+  poses.arkit_from_floor = ArkitFromFloor(poses.floor_from_camera.front());
+  poses.truth.reserve(poses.floor_from_camera.size());
+  for (const Rigid3d& p : poses.floor_from_camera)
+    poses.truth.push_back(poses.arkit_from_floor * p);
+  DriftOptions drift;
+  drift.seed = options.seed;
+  drift.scale_error *= options.noise;
+  drift.yaw_drift_deg_per_m *= options.noise;
+  drift.position_noise_m *= options.noise;
+  poses.odometry = AddVioDrift(poses.truth, drift);
+  return poses;
+}
+
+// odometry.csv, the true frames.csv, camera_matrix.csv and imu.csv.
+void WritePoseFiles(const fs::path& root, const SynthPoses& poses, const PinholeCamera& camera,
+                    const SynthOptions& options) {
+  std::vector<FrameRecord> true_records, odometry_records;
+  for (int i = 0; i < options.frames; ++i) {
+    const double t = i / options.fps;
+    true_records.push_back({t, i, poses.truth[i]});
+    odometry_records.push_back({t, i, poses.odometry[i]});
+  }
+  WriteStrayOdometry(root / "odometry.csv", odometry_records);
+  WriteFramesCsv(CaptureGroundTruth(root).Frames(), true_records);
+  WriteCameraMatrixCsv(root / "camera_matrix.csv", camera.K());
+  WriteImuCsv(root / "imu.csv", SimulateImu(poses.truth, options.fps));
+}
+
+// rgb.mp4, depth/, confidence/ and the true instance masks, one frame at a time.
+void RenderSynthFrames(const fs::path& root, const SynthWorld& world, const SynthPoses& poses,
+                       const PinholeCamera& color_camera, const SynthOptions& options) {
+  const PinholeCamera depth_camera = color_camera.Scaled(options.depth_width, options.depth_height);
+  const SynthRenderer renderer(world);
+  VideoWriter::Options video_options;
+  video_options.fps = options.fps;
+  video_options.crf = options.crf;
+  VideoWriter video(root / "rgb.mp4", options.color_width, options.color_height, video_options);
+  Progress progress("synth", options.frames);
+  cv::Mat bgr, instance, depth, confidence;
+  for (int i = 0; i < options.frames; ++i) {
+    const std::string stem = FrameStem(i);
+    renderer.RenderColor(color_camera, poses.floor_from_camera[i], &bgr, &instance);
+    renderer.RenderDepth(depth_camera, poses.floor_from_camera[i], options.noise,
+                         options.seed * 1000003 + i, &depth, &confidence);
+    video.Write(bgr);
+    WritePng(root / "depth" / (stem + ".png"), depth);
+    WritePng(root / "confidence" / (stem + ".png"), confidence);
+    WritePng(CaptureGroundTruth(root).InstancePng(stem), instance);
+    progress.Advance();
+  }
+  video.Close();
+  progress.Finish();
+}
+
+void WriteSynthInfo(const fs::path& root, const SynthOptions& options, const SynthResult& result) {
+  nlohmann::json info = {{"seed", options.seed},
+                         {"frames", options.frames},
+                         {"objects", options.objects},
+                         {"noise", options.noise},
+                         {"fps", options.fps},
+                         {"color_size", {options.color_width, options.color_height}},
+                         {"depth_size", {options.depth_width, options.depth_height}},
+                         {"path_length_m", result.path_length_m},
+                         {"odometry_ate_m", result.odometry_ate_m},
+                         {"classes", SynthClassNames()}};
+  WriteJsonFile(CaptureGroundTruth(root).SynthInfo(), info);
+}
+
+}  // namespace
 
 SynthResult WriteSynthCapture(const fs::path& out, const SynthOptions& options) {
   options.Validate();
@@ -146,75 +231,18 @@ SynthResult WriteSynthCapture(const fs::path& out, const SynthOptions& options) 
   world_options.seed = options.seed;
   world_options.num_objects = options.objects;
   const SynthWorld world = BuildSynthWorld(world_options);
-  TrajectoryOptions trajectory_options;
-  trajectory_options.seed = options.seed;
-  trajectory_options.frames = options.frames;
-  trajectory_options.fps = options.fps;
-  trajectory_options.path_length_m = options.path_length_m;
-  const std::vector<Rigid3d> floor_from_camera = MakeHandheldTrajectory(trajectory_options);
-  const Rigid3d arkit_from_floor = ArkitFromFloor(floor_from_camera.front());
-
-  std::vector<Rigid3d> truth;
-  truth.reserve(floor_from_camera.size());
-  for (const Rigid3d& p : floor_from_camera) truth.push_back(arkit_from_floor * p);
-  DriftOptions drift;
-  drift.seed = options.seed;
-  drift.scale_error *= options.noise;
-  drift.yaw_drift_deg_per_m *= options.noise;
-  drift.position_noise_m *= options.noise;
-  const std::vector<Rigid3d> odometry = AddVioDrift(truth, drift);
-
+  const SynthPoses poses = MakeSynthPoses(options);
   const PinholeCamera color_camera = ColorCamera(options);
-  const PinholeCamera depth_camera = color_camera.Scaled(options.depth_width, options.depth_height);
-  std::vector<FrameRecord> true_records, odometry_records;
-  for (int i = 0; i < options.frames; ++i) {
-    const double t = i / options.fps;
-    true_records.push_back({t, i, truth[i]});
-    odometry_records.push_back({t, i, odometry[i]});
-  }
-  WriteStrayOdometry(root / "odometry.csv", odometry_records);
-  WriteFramesCsv(CaptureGroundTruth(root).Frames(), true_records);
-  WriteCameraMatrixCsv(root / "camera_matrix.csv", color_camera.K());
-  WriteImuCsv(root / "imu.csv", SimulateImu(truth, options.fps));
-  WriteTruthFiles(root, world, arkit_from_floor, options);
-
-  const SynthRenderer renderer(world);
-  VideoWriter::Options video_options;
-  video_options.fps = options.fps;
-  video_options.crf = options.crf;
-  VideoWriter video(root / "rgb.mp4", options.color_width, options.color_height, video_options);
-  Progress progress("synth", options.frames);
-  cv::Mat bgr, instance, depth, confidence;
-  for (int i = 0; i < options.frames; ++i) {
-    const std::string stem = FrameStem(i);
-    renderer.RenderColor(color_camera, floor_from_camera[i], &bgr, &instance);
-    renderer.RenderDepth(depth_camera, floor_from_camera[i], options.noise,
-                         options.seed * 1000003 + i, &depth, &confidence);
-    video.Write(bgr);
-    WritePng(root / "depth" / (stem + ".png"), depth);
-    WritePng(root / "confidence" / (stem + ".png"), confidence);
-    WritePng(CaptureGroundTruth(root).InstancePng(stem), instance);
-    progress.Advance();
-  }
-  video.Close();
-  progress.Finish();
+  WritePoseFiles(root, poses, color_camera, options);
+  WriteTruthFiles(root, world, poses.arkit_from_floor, options);
+  RenderSynthFrames(root, world, poses, color_camera, options);
 
   SynthResult result;
-  result.odometry_ate_m = Rmse(odometry, truth);
-  for (size_t i = 1; i < truth.size(); ++i) {
-    result.path_length_m += (truth[i].translation - truth[i - 1].translation).norm();
+  result.odometry_ate_m = Rmse(poses.odometry, poses.truth);
+  for (size_t i = 1; i < poses.truth.size(); ++i) {
+    result.path_length_m += (poses.truth[i].translation - poses.truth[i - 1].translation).norm();
   }
-  nlohmann::json info = {{"seed", options.seed},
-                         {"frames", options.frames},
-                         {"objects", options.objects},
-                         {"noise", options.noise},
-                         {"fps", options.fps},
-                         {"color_size", {options.color_width, options.color_height}},
-                         {"depth_size", {options.depth_width, options.depth_height}},
-                         {"path_length_m", result.path_length_m},
-                         {"odometry_ate_m", result.odometry_ate_m},
-                         {"classes", SynthClassNames()}};
-  WriteJsonFile(CaptureGroundTruth(root).SynthInfo(), info);
+  WriteSynthInfo(root, options, result);
   staged.Commit();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

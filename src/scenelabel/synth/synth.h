@@ -29,7 +29,7 @@ struct SynthOptions {
   bool force = false;          // replace an existing output folder
 
   // Throws InputError naming the option when a value is out of range.
-  void Validate() const;
+  void Validate() const;  // throws OptionError naming the field
 };
 
 struct SynthResult {

@@ -20,6 +20,9 @@ InputError::InputError(std::string path, std::string where, std::string message)
       where_(std::move(where)),
       message_(std::move(message)) {}
 
+OptionError::OptionError(std::string field, std::string expected)
+    : InputError(std::move(field), "", "expected " + expected), expected_(std::move(expected)) {}
+
 namespace internal {
 void ThrowCheckFailure(const char* file, int line, const char* condition,
                        const std::string& detail) {

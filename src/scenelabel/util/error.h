@@ -24,6 +24,31 @@ class InputError : public std::runtime_error {
   std::string message_;
 };
 
+// An option out of range, named by its field in the core's options struct ("voxel_size",
+// "tsdf.voxel_size" for a nested one). Options::Validate() throws it; the CLI renames the field to
+// its command-line flag (cli::ValidateOptions). what() is "<field>: expected ...".
+class OptionError : public InputError {
+ public:
+  OptionError(std::string field, std::string expected);
+
+  const std::string& field() const { return path(); }
+  const std::string& expected() const { return expected_; }  // without the word "expected"
+
+ private:
+  std::string expected_;
+};
+
+// Runs `validate` (a nested options struct's Validate) and prefixes the field an OptionError
+// names with `prefix` and a dot.
+template <class Validate>
+void ValidateNested(const std::string& prefix, Validate&& validate) {
+  try {
+    validate();
+  } catch (const OptionError& e) {
+    throw OptionError(prefix + "." + e.field(), e.expected());
+  }
+}
+
 // An internal invariant that does not hold: a bug in scenelabel, never the user's input.
 class InternalError : public std::logic_error {
  public:

@@ -49,6 +49,19 @@ TEST(Error, InputErrorJoinsPathWhereAndMessage) {
   EXPECT_THROW(SL_CHECK(1 == 2), InternalError);
 }
 
+TEST(Error, OptionErrorNamesTheFieldAndNestedFieldsGetTheirPrefix) {
+  const OptionError e("voxel_size", "metres in 0.001..0.2");
+  EXPECT_STREQ(e.what(), "voxel_size: expected metres in 0.001..0.2");
+  EXPECT_EQ(e.field(), "voxel_size");
+  try {
+    ValidateNested("tsdf", [] { throw OptionError("voxel_size", "metres"); });
+    ADD_FAILURE() << "ValidateNested swallowed the error";
+  } catch (const OptionError& nested) {
+    EXPECT_EQ(nested.field(), "tsdf.voxel_size");
+    EXPECT_STREQ(nested.what(), "tsdf.voxel_size: expected metres");
+  }
+}
+
 TEST(Fs, AtomicWriteKeepsBackup) {
   testing::TempDir dir;
   const fs::path file = dir / "annotations.json";

@@ -195,6 +195,51 @@ class StudioWindow {
   }
 
   int Run() {
+    OpenWindow();
+    InstallCallbacks();
+    const auto upload_start = std::chrono::steady_clock::now();
+    Upload();
+    DrawFrame();
+    glfwSwapBuffers(window_);
+    char line[256];
+    std::snprintf(
+        line, sizeof(line),
+        "studio: opened %s, %zu triangles: %.2f s to read and index, %.2f s to the first frame",
+        scene_.string().c_str(), mesh_triangles_, load_seconds_,
+        load_seconds_ +
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - upload_start).count());
+    LogInfo(line);
+    int frame = 1;
+    auto last = std::chrono::steady_clock::now();
+    while (!quit_) {
+      glfwPollEvents();
+      if (glfwWindowShouldClose(window_)) {
+        glfwSetWindowShouldClose(window_, GLFW_FALSE);
+        RequestQuit();
+      }
+      DrawFrame();
+      glfwSwapBuffers(window_);
+      ++frame;
+      const auto now = std::chrono::steady_clock::now();
+      CountFrameTime(frame, std::chrono::duration<double, std::milli>(now - last).count());
+      last = now;
+      if (!options_.screenshot.empty() && frame >= options_.screenshot_frames) {
+        SaveScreenshot(options_.screenshot);
+        quit_ = true;
+      }
+      try {
+        document_->MaybeAutosave(glfwGetTime());
+      } catch (const InputError& e) {
+        error_ = e.what();
+      }
+    }
+    CloseWindow();
+    return 0;
+  }
+
+ private:
+  // An OpenGL 3.3 core window with Dear ImGui on it.
+  void OpenWindow() {
     glfwSetErrorCallback(
         [](int, const char* message) { LogWarning(std::string("GLFW: ") + message); });
     if (!glfwInit())
@@ -217,9 +262,20 @@ class StudioWindow {
     ImGui::StyleColorsDark();
     ImGui_ImplGlfw_InitForOpenGL(window_, true);
     ImGui_ImplOpenGL3_Init("#version 330 core");
-    // Our callbacks replace the backend's and call them first. ImGui 1.86 keeps only the current
-    // state of keys and buttons, so a press and release within one frame (fast typing, xdotool)
-    // would be lost: we queue the events ourselves.
+  }
+
+  void CloseWindow() {
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    glfwDestroyWindow(window_);
+    glfwTerminate();
+  }
+
+  // Our callbacks replace the backend's and call them first. ImGui 1.86 keeps only the current
+  // state of keys and buttons, so a press and release within one frame (fast typing, xdotool)
+  // would be lost: we queue the events ourselves, as typed InputEvents.
+  void InstallCallbacks() {
     glfwSetWindowUserPointer(window_, this);
     glfwSetKeyCallback(window_, [](GLFWwindow* w, int key, int scancode, int action, int mods) {
       ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
@@ -249,61 +305,19 @@ class StudioWindow {
       e.y = dy;
       static_cast<StudioWindow*>(glfwGetWindowUserPointer(w))->events_.push_back(e);
     });
-    const auto upload_start = std::chrono::steady_clock::now();
-    Upload();
-    DrawFrame();
-    glfwSwapBuffers(window_);
-    char line[256];
-    std::snprintf(
-        line, sizeof(line),
-        "studio: opened %s, %zu triangles: %.2f s to read and index, %.2f s to the first frame",
-        scene_.string().c_str(), mesh_triangles_, load_seconds_,
-        load_seconds_ +
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - upload_start).count());
-    LogInfo(line);
-    int frame = 1;
-    auto last = std::chrono::steady_clock::now();
-    double frame_ms_sum = 0;
-    int frame_ms_count = 0;
-    while (!quit_) {
-      glfwPollEvents();
-      if (glfwWindowShouldClose(window_)) {
-        glfwSetWindowShouldClose(window_, GLFW_FALSE);
-        RequestQuit();
-      }
-      DrawFrame();
-      glfwSwapBuffers(window_);
-      ++frame;
-      const auto now = std::chrono::steady_clock::now();
-      const double ms = std::chrono::duration<double, std::milli>(now - last).count();
-      last = now;
-      if (options_.report_frames > 0 && frame > 5) {
-        frame_ms_sum += ms;
-        if (++frame_ms_count == options_.report_frames) {
-          std::fprintf(stderr, "studio: %zu triangles, %.1f ms per frame over %d frames\n",
-                       mesh_triangles_, frame_ms_sum / frame_ms_count, frame_ms_count);
-          quit_ = true;
-        }
-      }
-      if (!options_.screenshot.empty() && frame >= options_.screenshot_frames) {
-        SaveScreenshot(options_.screenshot);
-        quit_ = true;
-      }
-      try {
-        document_->MaybeAutosave(glfwGetTime());
-      } catch (const InputError& e) {
-        error_ = e.what();
-      }
-    }
-    ImGui_ImplOpenGL3_Shutdown();
-    ImGui_ImplGlfw_Shutdown();
-    ImGui::DestroyContext();
-    glfwDestroyWindow(window_);
-    glfwTerminate();
-    return 0;
   }
 
- private:
+  // --report-frames: the mean frame time over that many frames (after 5 to warm up), then quit.
+  void CountFrameTime(int frame, double ms) {
+    if (options_.report_frames <= 0 || frame <= 5) return;
+    frame_ms_sum_ += ms;
+    if (++frame_ms_count_ == options_.report_frames) {
+      std::fprintf(stderr, "studio: %zu triangles, %.1f ms per frame over %d frames\n",
+                   mesh_triangles_, frame_ms_sum_ / frame_ms_count_, frame_ms_count_);
+      quit_ = true;
+    }
+  }
+
   // The controller, once the picking index is ready (waits for it the first time).
   bool ControllerReady() {
     return controller_ ||
@@ -500,6 +514,25 @@ class StudioWindow {
     ImGui::Text("%s%s", scene_.filename().string().c_str(),
                 document_->dirty() ? "  (unsaved)" : "");
     ImGui::Text("%zu triangles, %zu boxes", mesh_triangles_, a.boxes.size());
+    ToolsAndClasses();
+    AnnotationList();
+    if (document_->selection().kind == ItemKind::kBox) SelectedBoxEditor();
+    ImGui::Separator();
+    if (ImGui::Button("Undo") && document_->CanUndo()) document_->Undo();
+    ImGui::SameLine();
+    if (ImGui::Button("Redo") && document_->CanRedo()) document_->Redo();
+    ImGui::SameLine();
+    if (ImGui::Button("Save")) Save();
+    ImGui::Checkbox("frame preview", &view_.show_preview);
+    ImGui::TextWrapped("%s", status_.c_str());
+    ImGui::End();
+    if (view_.show_preview) PreviewPanel();
+    Dialogs();
+  }
+
+  // The tool buttons and the class list (with each class's box count).
+  void ToolsAndClasses() {
+    const Annotations& a = document_->annotations();
     ImGui::Separator();
     const Tool tools[] = {Tool::kSelect, Tool::kBox, Tool::kKeypoint, Tool::kRectangle};
     if (ControllerReady()) {
@@ -524,6 +557,11 @@ class StudioWindow {
       if (ImGui::Selectable(label.c_str(), document_->current_class() == c.class_id))
         status_ = Controller().SetClassOfSelected(c.class_id);
     }
+  }
+
+  // Every box, keypoint and rectangle, selectable.
+  void AnnotationList() {
+    const Annotations& a = document_->annotations();
     ImGui::Separator();
     ImGui::Text("Annotations");
     for (size_t i = 0; i < a.boxes.size(); ++i) {
@@ -547,57 +585,49 @@ class StudioWindow {
               document_->selection() == Selection{ItemKind::kRectangle, static_cast<int>(i)}))
         document_->Select({ItemKind::kRectangle, static_cast<int>(i)});
     }
+  }
+
+  // Position, yaw and size of the selected box (one undo step per drag), and its buttons.
+  void SelectedBoxEditor() {
     const Selection sel = document_->selection();
-    if (sel.kind == ItemKind::kBox) {
-      ImGui::Separator();
-      OrientedBox box = a.boxes[sel.index].box;
-      float pos[3] = {float(box.center.x()), float(box.center.y()), float(box.center.z())};
-      float dims[3] = {float(box.dimensions.x()), float(box.dimensions.y()),
-                       float(box.dimensions.z())};
-      const Eigen::Vector3d fwd = box.rotation * Eigen::Vector3d::UnitX();
-      float yaw = float(std::atan2(-fwd.z(), fwd.x()) * 180 / M_PI);
-      bool changed = ImGui::DragFloat3("position", pos, 0.005f);
-      changed |= ImGui::DragFloat("yaw (deg)", &yaw, 0.5f);
-      changed |= ImGui::DragFloat3("size", dims, 0.005f, 0.005f, 10.0f);
-      if (changed && ImGui::IsItemActive() == false) {
-        box.center = {pos[0], pos[1], pos[2]};
-        box.dimensions = Eigen::Vector3d(dims[0], dims[1], dims[2]).cwiseMax(0.005);
-        box.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw * M_PI / 180, up_)) *
-                       Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_);
-        Controller().SetBox(sel.index, box, "edit box");
-      } else if (changed) {
-        pending_box_ = box;
-        pending_box_->center = {pos[0], pos[1], pos[2]};
-        pending_box_->dimensions = Eigen::Vector3d(dims[0], dims[1], dims[2]).cwiseMax(0.005);
-        pending_box_->rotation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw * M_PI / 180, up_)) *
-                                 Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_);
-      }
-      if (pending_box_ && !ImGui::IsAnyItemActive()) {
-        Controller().SetBox(sel.index, *pending_box_, "edit box");
-        pending_box_.reset();
-      }
-      if (ImGui::Button("Fit")) {
-        ViewRay ray;
-        ray.origin = camera_.Eye();
-        ray.direction = (box.center - ray.origin).normalized();
-        status_ = Controller().FitSelected(ray);
-      }
-      ImGui::SameLine();
-      if (ImGui::Button("Duplicate")) status_ = Controller().DuplicateSelected();
-      ImGui::SameLine();
-      if (ImGui::Button("Delete")) status_ = Controller().DeleteSelected();
-    }
     ImGui::Separator();
-    if (ImGui::Button("Undo") && document_->CanUndo()) document_->Undo();
+    const Annotations& a = document_->annotations();
+    OrientedBox box = a.boxes[sel.index].box;
+    float pos[3] = {float(box.center.x()), float(box.center.y()), float(box.center.z())};
+    float dims[3] = {float(box.dimensions.x()), float(box.dimensions.y()),
+                     float(box.dimensions.z())};
+    const Eigen::Vector3d fwd = box.rotation * Eigen::Vector3d::UnitX();
+    float yaw = float(std::atan2(-fwd.z(), fwd.x()) * 180 / M_PI);
+    bool changed = ImGui::DragFloat3("position", pos, 0.005f);
+    changed |= ImGui::DragFloat("yaw (deg)", &yaw, 0.5f);
+    changed |= ImGui::DragFloat3("size", dims, 0.005f, 0.005f, 10.0f);
+    if (changed && ImGui::IsItemActive() == false) {
+      box.center = {pos[0], pos[1], pos[2]};
+      box.dimensions = Eigen::Vector3d(dims[0], dims[1], dims[2]).cwiseMax(0.005);
+      box.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw * M_PI / 180, up_)) *
+                     Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_);
+      Controller().SetBox(sel.index, box, "edit box");
+    } else if (changed) {
+      pending_box_ = box;
+      pending_box_->center = {pos[0], pos[1], pos[2]};
+      pending_box_->dimensions = Eigen::Vector3d(dims[0], dims[1], dims[2]).cwiseMax(0.005);
+      pending_box_->rotation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw * M_PI / 180, up_)) *
+                               Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitY(), up_);
+    }
+    if (pending_box_ && !ImGui::IsAnyItemActive()) {
+      Controller().SetBox(sel.index, *pending_box_, "edit box");
+      pending_box_.reset();
+    }
+    if (ImGui::Button("Fit")) {
+      ViewRay ray;
+      ray.origin = camera_.Eye();
+      ray.direction = (box.center - ray.origin).normalized();
+      status_ = Controller().FitSelected(ray);
+    }
     ImGui::SameLine();
-    if (ImGui::Button("Redo") && document_->CanRedo()) document_->Redo();
+    if (ImGui::Button("Duplicate")) status_ = Controller().DuplicateSelected();
     ImGui::SameLine();
-    if (ImGui::Button("Save")) Save();
-    ImGui::Checkbox("frame preview", &view_.show_preview);
-    ImGui::TextWrapped("%s", status_.c_str());
-    ImGui::End();
-    if (view_.show_preview) PreviewPanel();
-    Dialogs();
+    if (ImGui::Button("Delete")) status_ = Controller().DeleteSelected();
   }
 
   // The labels `scenelabel label` would write for one frame (plain geometry with support
@@ -767,6 +797,8 @@ class StudioWindow {
   Mesh scene_mesh_;
   size_t mesh_vertices_ = 0, mesh_triangles_ = 0;
   double load_seconds_ = 0;
+  double frame_ms_sum_ = 0;  // --report-frames
+  int frame_ms_count_ = 0;
   Eigen::AlignedBox3d bounds_;
   bool gravity_aligned_ = false;
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitY();

@@ -1,0 +1,262 @@
+// `scenelabel batch` with the local engine, end to end on small synth captures: every stage
+// runs, a rerun runs nothing, an edited annotations.json redoes that scene's label and the
+// export only, a killed runner leaves no child and no half-written folder and the rerun finishes
+// the rest, bad captures fail alone with their one-line errors (exit 3), one batch at a time.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "scenelabel/batch/batch.h"
+#include "scenelabel/io/scene_layout.h"
+#include "scenelabel/util/text.h"
+#include "testing/testing.h"
+
+namespace scenelabel {
+namespace {
+namespace fs = std::filesystem;
+using testing::CliResult;
+using testing::RunCli;
+using testing::TempDir;
+
+nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadTextFile(path)); }
+
+// Every stamp of the dataset: <scene>/<stage> -> the file's text.
+std::map<std::string, std::string> Stamps(const fs::path& ds) {
+  std::map<std::string, std::string> stamps;
+  for (const auto& scene : fs::directory_iterator(ds)) {
+    const fs::path dir = SceneLayout(scene.path()).StampsDir();
+    if (!fs::is_directory(dir)) continue;
+    for (const auto& s : fs::directory_iterator(dir))
+      stamps[scene.path().filename().string() + "/" + s.path().stem().string()] =
+          ReadTextFile(s.path());
+  }
+  if (fs::exists(BatchLayout(ds).ExportStamp()))
+    stamps["export"] = ReadTextFile(BatchLayout(ds).ExportStamp());
+  return stamps;
+}
+
+// What changed between two stamp sets.
+std::set<std::string> Changed(const std::map<std::string, std::string>& before,
+                              const std::map<std::string, std::string>& after) {
+  std::set<std::string> changed;
+  for (const auto& [key, text] : after)
+    if (!before.count(key) || before.at(key) != text) changed.insert(key);
+  return changed;
+}
+
+// Hidden staging folders anywhere below `dir`.
+std::vector<fs::path> Leftovers(const fs::path& dir) {
+  std::vector<fs::path> found;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.find(".partial-") != std::string::npos || name.find(".old-") != std::string::npos)
+      found.push_back(e.path());
+  }
+  return found;
+}
+
+// Processes whose command line mentions `text`.
+int ProcessesWith(const std::string& text) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(e.path() / "cmdline");
+    std::string cmd((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (cmd.find(text) != std::string::npos && std::to_string(::getpid()) != pid) ++n;
+  }
+  return n;
+}
+
+class BatchE2E : public ::testing::Test {
+ protected:
+  // Four small captures, and two broken copies: a truncated video, a NaN in the odometry.
+  static fs::path Captures() {
+    static std::string error;
+    static bool done = false;
+    if (!done) {
+      done = true;
+      static TempDir dir;
+      std::vector<std::vector<std::string>> runs;
+      for (int seed : {1, 2, 3, 4}) {
+        runs.push_back({"synth", "@DIR@/caps/c" + std::to_string(seed), "--seed",
+                        std::to_string(seed), "--frames", "20", "--width", "160", "--height", "120",
+                        "--depth-width", "128", "--depth-height", "96", "-q"});
+      }
+      error = testing::RunCliCached(dir.path(), runs);
+      captures_ = dir.path() / "caps";
+      if (error.empty()) {
+        testing::CopyTree(captures_ / "c1", captures_ / "bad_video");
+        fs::resize_file(captures_ / "bad_video" / "rgb.mp4", 3000);
+        testing::CopyTree(captures_ / "c2", captures_ / "bad_pose");
+        std::vector<std::string> lines =
+            SplitLines(ReadTextFile(captures_ / "bad_pose/odometry.csv"));
+        std::vector<std::string> f = SplitFields(lines[5], ',');
+        f[3] = " nan";
+        std::string row;
+        for (size_t i = 0; i < f.size(); ++i) row += (i ? "," : "") + f[i];
+        lines[5] = row;
+        std::string text;
+        for (const std::string& l : lines) text += l + "\n";
+        testing::WriteText(captures_ / "bad_pose/odometry.csv", text);
+      }
+    }
+    EXPECT_TRUE(error.empty()) << error;
+    return captures_;
+  }
+  std::vector<std::string> BatchArgs(const std::vector<std::string>& names) {
+    std::vector<std::string> args = {"batch"};
+    for (const std::string& n : names) args.push_back((Captures() / n).string());
+    args.insert(args.end(), {"--out", Dataset().string()});
+    return args;
+  }
+  fs::path Dataset() const { return work_.path() / "ds"; }
+  nlohmann::json Status() {
+    const CliResult r = RunCli({"batch", "status", Dataset().string(), "--json"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out);
+  }
+
+  static fs::path captures_;
+  TempDir work_;
+};
+fs::path BatchE2E::captures_;
+
+TEST_F(BatchE2E, RunsEveryStageThenOnlyWhatChangedAndBadScenesFailAlone) {
+  CliResult r = RunCli(BatchArgs({"c1", "c2", "c3", "bad_video", "bad_pose"}));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  nlohmann::json s = Status();
+  EXPECT_EQ(s["counts"]["import"]["done"], 3);
+  EXPECT_EQ(s["counts"]["import"]["failed"], 2);
+  EXPECT_EQ(s["counts"]["integrate"]["done"], 3);
+  EXPECT_EQ(s["counts"]["label"]["done"], 3);
+  EXPECT_EQ(s["export"]["state"], "done");
+  for (const auto& scene : s["scenes"]) {
+    const std::string name = scene["name"];
+    const std::string detail = scene["stages"]["import"]["detail"];
+    if (name == "bad_video") EXPECT_NE(detail.find("rgb.mp4"), std::string::npos) << detail;
+    if (name == "bad_pose")
+      EXPECT_NE(detail.find("odometry.csv: line 6"), std::string::npos) << detail;
+  }
+  const CliResult table = RunCli({"batch", "status", Dataset().string()});
+  EXPECT_NE(table.out.find("bad_pose import: "), std::string::npos) << table.out;
+  EXPECT_TRUE(fs::exists(BatchLayout(Dataset()).TaskLog("c1", "integrate")));
+  const fs::path coco = Dataset() / "export" / "annotations";
+  EXPECT_TRUE(fs::is_directory(coco)) << "the export went elsewhere";
+
+  // A rerun runs nothing: every stamp stays as it was.
+  const auto before = Stamps(Dataset());
+  EXPECT_EQ(before.size(), 10u);  // 3 scenes x 3 stages + export
+  r = RunCli({"batch", "--out", Dataset().string()});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_TRUE(Changed(before, Stamps(Dataset())).empty());
+
+  // A new key beside the boxes (what proposals will be) changes nothing label reads.
+  const fs::path annotations = Dataset() / "c2" / "annotations.json";
+  nlohmann::json a = ReadJson(annotations);
+  a["proposals"] = nlohmann::json::array();
+  testing::WriteText(annotations, a.dump());
+  r = RunCli({"batch", "--out", Dataset().string()});
+  EXPECT_TRUE(Changed(before, Stamps(Dataset())).empty());
+  // A moved box redoes c2's label and the export, nothing else.
+  a["bounding_boxes"][0]["dimensions"][0] =
+      a["bounding_boxes"][0]["dimensions"][0].get<double>() * 1.2;
+  testing::WriteText(annotations, a.dump());
+  r = RunCli({"batch", "--out", Dataset().string()});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_EQ(Changed(before, Stamps(Dataset())), (std::set<std::string>{"c2/label", "export"}));
+
+  // --retry-failed reruns the failures only (they fail again: their inputs are still bad).
+  const auto after_edit = Stamps(Dataset());
+  r = RunCli({"batch", "--out", Dataset().string(), "--retry-failed"});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("import    bad_video FAILED"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("c1 done"), std::string::npos) << r.err;
+  EXPECT_TRUE(Changed(after_edit, Stamps(Dataset())).empty());
+}
+
+TEST_F(BatchE2E, AKilledRunnerLeavesNoChildAndTheRerunFinishes) {
+  std::vector<std::string> args = BatchArgs({"c1", "c2", "c3", "c4"});
+  args.insert(args.begin(), testing::CliBinary());
+  const pid_t runner = ::fork();
+  if (runner == 0) {
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);
+    ::dup2(null, 2);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  // Kill it once an integrate runs.
+  const BatchLayout layout(Dataset());
+  bool integrating = false;
+  for (int i = 0; i < 600 && !integrating; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (const char* scene : {"c1", "c2", "c3", "c4"})
+      integrating = integrating || fs::exists(layout.TaskRunning(scene, "integrate"));
+  }
+  ASSERT_TRUE(integrating) << "no integrate started";
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(runner, SIGKILL);
+  int status = 0;
+  ::waitpid(runner, &status, 0);
+  int alive = 1;
+  for (int i = 0; i < 100 && alive > 0; ++i) {
+    alive = ProcessesWith(Dataset().string());
+    if (alive > 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(alive, 0) << "a task outlived its runner";
+  const auto before = Stamps(Dataset());
+  EXPECT_EQ(before.count("c1/import") + before.count("c2/import"), 2u);
+
+  const CliResult r = RunCli({"batch", "--out", Dataset().string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const auto after = Stamps(Dataset());
+  EXPECT_EQ(after.size(), 13u);  // 4 scenes x 3 stages + export
+  for (const auto& [key, text] : before) EXPECT_EQ(after.at(key), text) << key << " was redone";
+  EXPECT_TRUE(Leftovers(Dataset()).empty()) << Leftovers(Dataset()).front();
+  EXPECT_EQ(Status()["counts"]["label"]["done"], 4);
+}
+
+TEST_F(BatchE2E, OneBatchAtATimeAndABadConfigNamesItsEntry) {
+  fs::create_directories(Dataset());
+  {
+    const BatchLock held{BatchLayout(Dataset())};
+    const CliResult r = RunCli(BatchArgs({"c1"}));
+    testing::ExpectInputError(r, (Dataset() / ".batch" / "lock").string(),
+                              "another batch is running");
+  }
+  const fs::path config = work_.path() / "batch.json";
+  testing::WriteText(config, R"({"integrate": {"options": {"voxel-sise": 0.01}}})");
+  std::vector<std::string> args = BatchArgs({"c1"});
+  args.insert(args.end(), {"--config", config.string()});
+  testing::ExpectInputError(RunCli(args), config.string(), "voxel-sise");
+  testing::WriteText(
+      config,
+      R"({"integrate": {"options": {"voxel-size": 0.02}}, "label": {"options": {"no-refine": true}}})");
+  const CliResult r = RunCli(args);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json report = ReadJson(SceneLayout(Dataset() / "c1").IntegrateReport());
+  EXPECT_NE(report.dump().find("\"voxel_size_m\":0.02"), std::string::npos)
+      << "the config's voxel size was not used";
+  // run-task takes its scene from a Kubernetes Indexed Job's index when --index is not given.
+  const CliResult task =
+      testing::RunShell("JOB_COMPLETION_INDEX=0 " + testing::Quote(testing::CliBinary()) +
+                        " batch run-task " + testing::Quote(Dataset().string()) + " --stage label");
+  EXPECT_EQ(task.exit_code, 0) << task.err;
+  EXPECT_NE(task.err.find("c1: label is up to date"), std::string::npos) << task.err;
+  EXPECT_EQ(RunCli({"batch", "status", (work_.path() / "none").string()}).exit_code, 2);
+  EXPECT_EQ(RunCli({"batch", "--out", Dataset().string(), "--stages", "fuse"}).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace scenelabel
