@@ -180,6 +180,11 @@ TEST_F(BatchE2E, RunsEveryStageThenOnlyWhatChangedAndBadScenesFailAlone) {
   EXPECT_NE(r.err.find("import    bad_video FAILED"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("c1 done"), std::string::npos) << r.err;
   EXPECT_TRUE(Changed(after_edit, Stamps(Dataset())).empty());
+  // A task alone does the same: a failure on the same inputs is not run again without the flag.
+  const CliResult task =
+      RunCli({"batch", "run-task", Dataset().string(), "--stage", "import", "--scene", "bad_pose"});
+  EXPECT_EQ(task.exit_code, 2);
+  EXPECT_NE(task.err.find("failed before on the same inputs"), std::string::npos) << task.err;
 }
 
 TEST_F(BatchE2E, AKilledRunnerLeavesNoChildAndTheRerunFinishes) {
@@ -255,6 +260,27 @@ TEST_F(BatchE2E, OneBatchAtATimeAndABadConfigNamesItsEntry) {
   EXPECT_EQ(task.exit_code, 0) << task.err;
   EXPECT_NE(task.err.find("c1: label is up to date"), std::string::npos) << task.err;
   EXPECT_EQ(RunCli({"batch", "status", (work_.path() / "none").string()}).exit_code, 2);
+
+  // Captures are often deleted once imported: the scene stays as imported and labels again.
+  const fs::path gone = work_.path() / "gone";
+  testing::CopyTree(Captures() / "c3", gone);
+  const fs::path other = work_.path() / "other";
+  EXPECT_EQ(RunCli({"batch", gone.string(), "--out", other.string()}).exit_code, 0);
+  fs::remove_all(gone);
+  const fs::path boxes = other / "gone" / "annotations.json";
+  nlohmann::json a = ReadJson(boxes);
+  a["bounding_boxes"][0]["position"][0] =
+      a["bounding_boxes"][0]["position"][0].get<double>() + 0.01;
+  testing::WriteText(boxes, a.dump());
+  const CliResult rerun = RunCli({"batch", "--out", other.string()});
+  EXPECT_EQ(rerun.exit_code, 0) << rerun.err;
+  EXPECT_NE(rerun.err.find("label     gone done"), std::string::npos) << rerun.err;
+  const CliResult st = RunCli({"batch", "status", other.string(), "--json"});
+  const nlohmann::json status = nlohmann::json::parse(st.out);
+  EXPECT_EQ(status["scenes"][0]["stages"]["import"]["state"], "done");
+  EXPECT_NE(status["scenes"][0]["stages"]["import"]["detail"].get<std::string>().find(
+                "capture folder not found"),
+            std::string::npos);
   EXPECT_EQ(RunCli({"batch", "--out", Dataset().string(), "--stages", "fuse"}).exit_code, 2);
 }
 

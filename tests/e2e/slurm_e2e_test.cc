@@ -149,6 +149,12 @@ TEST_F(SlurmE2E, SameBytesAsLocalAndAScancelledTaskIsRedone) {
   EXPECT_NE(script.find("#SBATCH --array=0-2%2"), std::string::npos) << script;
   EXPECT_NE(script.find("run-task"), std::string::npos);
   EXPECT_FALSE(fs::exists(BatchLayout(dry).SlurmJobs()));
+  // A subset keeps each scene's task id (its place in scenes.json) in every array.
+  r = RunCli(
+      {"batch", "--out", dry.string(), "--engine", "slurm", "--dry-run", "--scenes", "c1,c3"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadTextFile(BatchLayout(dry).SlurmScript("integrate")).find("#SBATCH --array=0,2\n"),
+            std::string::npos);
 }
 
 }  // namespace

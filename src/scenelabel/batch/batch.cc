@@ -237,6 +237,14 @@ TaskStatus SceneTask::Status(FileHashCache* cache, const QueueStates* queue) con
   const std::optional<std::string> fingerprint = InputFingerprint(cache);
   status.fingerprint = fingerprint.value_or("");
   status.stamp = ReadStamp(scene_layout().Stamp(stage));
+  if (stage_ == Stage::kImport && !fingerprint) {
+    // The capture folder is gone (captures are often deleted once imported): the scene stays
+    // as it was imported; without a scene there is nothing to go on.
+    status.state = status.stamp ? TaskState::kDone : TaskState::kFailed;
+    status.detail = scene_.capture.string() + ": capture folder not found" +
+                    (status.stamp ? "; the scene stays as imported" : "");
+    return status;
+  }
   if (auto live =
           LiveStatus(layout_.TaskRunning(scene_.name, stage), queue, stage + ":" + scene_.name)) {
     live->fingerprint = status.fingerprint;
@@ -307,7 +315,7 @@ std::vector<std::string> ExportTask::CommandArgs(const std::vector<std::string>&
 std::string ExportTask::InputFingerprint(const std::vector<std::string>& labelled) const {
   Fingerprint f;
   f.AddText("stage", "export");
-  f.AddText("options", Joined(CommandArgs(labelled)));
+  f.AddText("options", Joined(config_.Of(Stage::kExport).args));  // not the dataset's path
   for (const std::string& name : labelled) {
     const auto stamp = ReadStamp(SceneLayout(layout_.dataset / name).Stamp("label"));
     f.AddText("label/" + name, stamp ? stamp->fingerprint : "absent");

@@ -81,6 +81,7 @@ class ExportTask {
   ExportTask(const BatchLayout& layout, const BatchConfig& config,
              const std::vector<BatchScene>& scenes);
   const BatchLayout& layout() const { return layout_; }
+  const std::vector<BatchScene>& scenes() const { return scenes_; }
   // The scenes whose label stage is done (each hashed through its own cache).
   std::vector<std::string> LabelledScenes() const;
   std::vector<std::string> CommandArgs(const std::vector<std::string>& labelled) const;
@@ -101,7 +102,9 @@ using StageCommand = std::function<void(const std::vector<std::string>& args)>;
 // it as running, runs the stage's command, then writes the stamp (or the failure with its first
 // line). Returns the exit status: 0 done or up to date (or awaiting annotation), 2 bad input,
 // 1 other errors.
-int RunSceneTask(const SceneTask& task, const StageCommand& run);
+// A task that failed on the same inputs before is not run again (its exit status is returned)
+// unless `retry_failed`.
+int RunSceneTask(const SceneTask& task, const StageCommand& run, bool retry_failed);
 int RunExportTask(const ExportTask& task, const StageCommand& run);
 
 // Removes what killed runs left: staged `.partial-*` and replaced `.old-*` folders in the dataset

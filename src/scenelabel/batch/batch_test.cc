@@ -65,6 +65,22 @@ TEST(BatchConfig, MistakesNameTheFileAndTheEntry) {
   EXPECT_NE(error("{not json").find("expected JSON"), std::string::npos);
 }
 
+TEST(BatchConfig, CommandLineOverridesWinOverTheFile) {
+  const std::string text = ApplyConfigOverrides(
+      R"({"integrate": {"cpus": 2, "options": {"voxel-size": 0.01}}})",
+      {"integrate.cpus=1", "integrate.options.voxel-size=0.005", "label.options.no-refine=true",
+       "slurm.partition=debug", "export.options.format=yolo"},
+      "--set");
+  const BatchConfig c = ParseBatchConfig(text, "--set");
+  EXPECT_EQ(c.Of(Stage::kIntegrate).resources.cpus, 1);
+  EXPECT_EQ(c.Of(Stage::kIntegrate).args, (std::vector<std::string>{"--voxel-size", "0.005"}));
+  EXPECT_EQ(c.Of(Stage::kLabel).args, std::vector<std::string>{"--no-refine"});
+  EXPECT_EQ(c.Of(Stage::kExport).args, (std::vector<std::string>{"--format", "yolo"}));
+  EXPECT_EQ(c.Of(Stage::kLabel).resources.partition, "debug");
+  EXPECT_THROW(ApplyConfigOverrides("{}", {"cpus=2"}, "--set"), InputError);
+  EXPECT_THROW(ApplyConfigOverrides("{}", {"integrate.cpus"}, "--set"), InputError);
+}
+
 TEST(BatchConfig, MemoryAndTimeInSlurmsNotation) {
   EXPECT_EQ(ParseMemoryMb("4G"), 4096);
   EXPECT_EQ(ParseMemoryMb("512M"), 512);

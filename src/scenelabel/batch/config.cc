@@ -183,6 +183,10 @@ BatchConfig ParseBatchConfig(const std::string& text, const std::string& source)
     }
     defaults = ReadResources(slurm, defaults, source, "slurm");
   }
+  for (auto& [stage, sc] : config.stages) {  // the slurm section's defaults, for every stage
+    sc.resources.partition = defaults.partition;
+    sc.resources.sbatch_args = defaults.sbatch_args;
+  }
   for (const auto& [name, section] : j.items()) {
     if (name == "slurm") continue;
     const std::optional<Stage> stage = ParseStage(name);
@@ -197,13 +201,36 @@ BatchConfig ParseBatchConfig(const std::string& text, const std::string& source)
                          "expected options, cpus, memory, time, partition or sbatch_args");
     }
     StageConfig& sc = config.stages[*stage];
-    StageResources base = sc.resources;
-    base.partition = defaults.partition;
-    base.sbatch_args = defaults.sbatch_args;
-    sc.resources = ReadResources(section, base, source, name);
+    sc.resources = ReadResources(section, sc.resources, source, name);
     if (section.contains("options")) sc.args = OptionArgs(*stage, section["options"], source);
   }
   return config;
+}
+
+std::string ApplyConfigOverrides(const std::string& text, const std::vector<std::string>& overrides,
+                                 const std::string& option) {
+  if (overrides.empty()) return text;
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object()) j = nlohmann::json::object();
+  for (const std::string& o : overrides) {
+    const size_t eq = o.find('=');
+    const std::vector<std::string> path =
+        SplitFields(o.substr(0, eq == std::string::npos ? 0 : eq), '.');
+    if (eq == std::string::npos || path.size() < 2 || path.size() > 3)
+      throw InputError(
+          option, "",
+          "expected <stage>.<key>=<value> or <stage>.options.<flag>=<value>, got '" + o + "'");
+    nlohmann::json value = nlohmann::json::parse(o.substr(eq + 1), nullptr, false);
+    if (value.is_discarded()) value = o.substr(eq + 1);
+    nlohmann::json* at = &j;
+    for (size_t k = 0; k + 1 < path.size(); ++k) {
+      if (!at->contains(path[k]) || !(*at)[path[k]].is_object())
+        (*at)[path[k]] = nlohmann::json::object();
+      at = &(*at)[path[k]];
+    }
+    (*at)[path.back()] = value;
+  }
+  return j.dump(2);
 }
 
 BatchConfig ReadBatchConfig(const std::filesystem::path& path) {

@@ -57,6 +57,13 @@ BatchConfig DefaultBatchConfig();
 BatchConfig ReadBatchConfig(const std::filesystem::path& path);
 BatchConfig ParseBatchConfig(const std::string& text, const std::string& source);
 
+// Command-line overrides of the config, "<section>.<key>=<value>" (integrate.cpus=4,
+// label.options.every=2, slurm.partition=debug): the value is taken as JSON when it parses as
+// JSON, else as a string. Returns the config text with them applied; throws InputError naming
+// `option` for a malformed one.
+std::string ApplyConfigOverrides(const std::string& text, const std::vector<std::string>& overrides,
+                                 const std::string& option);
+
 // "4G", "512M", "4096" (megabytes) -> megabytes; "1:30:00", "90" (minutes), "2-00:00:00" ->
 // minutes. Nothing when malformed.
 std::optional<long long> ParseMemoryMb(const std::string& text);

@@ -15,15 +15,16 @@ namespace scenelabel {
 struct BatchRun {
   BatchLayout layout{""};
   BatchConfig config;
-  std::vector<BatchScene> scenes;
-  std::set<Stage> stages;         // the stages to run (default all)
-  bool retry_failed = false;      // run only the tasks that failed (and what follows them)
-  std::filesystem::path program;  // this scenelabel binary (absolute)
+  std::vector<BatchScene> scenes;  // the scenes to run (all, or those --scenes names)
+  std::vector<int> scene_indices;  // their positions in .batch/scenes.json (the task indices)
+  std::set<Stage> stages;          // the stages to run (default all)
+  bool retry_failed = false;       // run only the tasks that failed (and what follows them)
+  std::filesystem::path program;   // this scenelabel binary (absolute)
 };
 
-// The command line of `batch run-task` for a stage of the scene with this index in the list
-// (scene index -1: the export).
-std::vector<std::string> RunTaskArgs(const BatchRun& run, Stage stage, int scene_index);
+// The command line of `batch run-task` for a stage of a scene (by name; empty: the export, or a
+// Slurm array task, which adds its --index), with --retry-failed when the run retries failures.
+std::vector<std::string> RunTaskArgs(const BatchRun& run, Stage stage, const std::string& scene);
 
 // The scenes' states, as `batch status` shows them and the engines decide on.
 struct BatchStatus {

@@ -21,13 +21,14 @@
 namespace scenelabel {
 namespace fs = std::filesystem;
 
-std::vector<std::string> RunTaskArgs(const BatchRun& run, Stage stage, int scene_index) {
+std::vector<std::string> RunTaskArgs(const BatchRun& run, Stage stage, const std::string& scene) {
   std::vector<std::string> args = {run.program.string(),        "batch",   "run-task",
                                    run.layout.dataset.string(), "--stage", StageName(stage)};
-  if (scene_index >= 0) {
-    args.push_back("--index");
-    args.push_back(std::to_string(scene_index));
+  if (!scene.empty()) {
+    args.push_back("--scene");
+    args.push_back(scene);
   }
+  if (run.retry_failed) args.push_back("--retry-failed");
   return args;
 }
 
@@ -148,7 +149,7 @@ class LocalScheduler {
       CreateDirectories(run_.layout.TaskDir(scene));
       c.start = std::chrono::steady_clock::now();
       c.cpus = cpus;
-      const pid_t pid = SpawnTask(RunTaskArgs(run_, c.stage, c.scene),
+      const pid_t pid = SpawnTask(RunTaskArgs(run_, c.stage, c.scene >= 0 ? scene : ""),
                                   run_.layout.TaskLog(scene, StageName(c.stage)));
       used_cpus_ += c.cpus;
       used_memory_ += c.memory_mb;

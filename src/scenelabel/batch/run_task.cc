@@ -5,6 +5,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -91,32 +92,47 @@ int RunRecorded(TaskRecord* record, const StageCommand& run, const std::vector<s
 
 }  // namespace
 
-int RunSceneTask(const SceneTask& task, const StageCommand& run) {
+int RunSceneTask(const SceneTask& task, const StageCommand& run, bool retry_failed) {
   const BatchScene& scene = task.scene();
   const std::string stage = StageName(task.stage());
   const BatchLayout& layout = task.layout();
   FileHashCache cache(layout.HashCache(scene.name));
-  const std::optional<std::string> fingerprint = task.InputFingerprint(&cache);
+  const TaskStatus status = task.Status(&cache, nullptr);
   cache.Save();
-  if (task.stage() == Stage::kImport && scene.capture.empty()) return 0;
-  if (!fingerprint) {
+  const std::string what = scene.name + ": " + stage;
+  switch (status.state) {
+    case TaskState::kNone:
+    case TaskState::kDone:
+      LogInfo(what + " is up to date" + (status.detail.empty() ? "" : " (" + status.detail + ")"));
+      return 0;
+    case TaskState::kAwaiting:
+      LogInfo(scene.name + ": awaiting annotation (no boxes in annotations.json yet)");
+      return 0;
+    case TaskState::kRunning:
+    case TaskState::kQueued:
+      std::fprintf(stderr, "scenelabel: error: %s runs elsewhere (%s)\n", what.c_str(),
+                   status.detail.c_str());
+      return 1;
+    case TaskState::kFailed:
+      if (status.interrupted || retry_failed) break;
+      std::fprintf(stderr,
+                   "scenelabel: error: %s failed before on the same inputs (--retry-failed runs "
+                   "it again): %s\n",
+                   what.c_str(), status.detail.c_str());
+      return 2;
+    case TaskState::kStale:
+    case TaskState::kPending:
+      break;
+  }
+  if (status.fingerprint.empty()) {
     std::fprintf(stderr,
-                 "scenelabel: error: %s: %s: the inputs are not there (run the stages "
-                 "before it)\n",
-                 scene.name.c_str(), stage.c_str());
+                 "scenelabel: error: %s: its inputs are not there (run the stages before it)\n",
+                 what.c_str());
     return 2;
   }
-  const auto stamp = ReadStamp(task.scene_layout().Stamp(stage));
-  if (stamp && stamp->fingerprint == *fingerprint) {
-    LogInfo(scene.name + ": " + stage + " is up to date (" + stamp->time + ")");
-    return 0;
-  }
-  if (task.AwaitingAnnotation()) {
-    LogInfo(scene.name + ": awaiting annotation (no boxes in annotations.json yet)");
-    return 0;
-  }
   CreateDirectories(layout.TaskDir(scene.name));
-  TaskRecord record(layout, scene.name, stage, task.scene_layout().Stamp(stage), *fingerprint);
+  TaskRecord record(layout, scene.name, stage, task.scene_layout().Stamp(stage),
+                    status.fingerprint);
   return RunRecorded(&record, run, task.CommandArgs());
 }
 
@@ -127,6 +143,13 @@ int RunExportTask(const ExportTask& task, const StageCommand& run) {
     LogInfo("export: no scene is labelled yet, nothing to export");
     return 0;
   }
+  std::string left_out;
+  for (const BatchScene& s : task.scenes()) {
+    if (std::find(labelled.begin(), labelled.end(), s.name) == labelled.end())
+      left_out += (left_out.empty() ? "" : ", ") + s.name;
+  }
+  LogInfo("export: " + std::to_string(labelled.size()) + " labelled scenes" +
+          (left_out.empty() ? "" : "; left out, without current labels: " + left_out));
   const std::string fingerprint = task.InputFingerprint(labelled);
   const auto stamp = ReadStamp(layout.ExportStamp());
   if (stamp && stamp->fingerprint == fingerprint) {

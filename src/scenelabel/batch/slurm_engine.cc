@@ -43,6 +43,18 @@ CommandOutput Capture(const std::string& command) {
   return r;
 }
 
+// "0-11" for all of 12 scenes, "1,4,7" for some: the same task ids in every stage's array, so
+// that aftercorr pairs each scene's tasks.
+std::string ArraySpec(const std::vector<int>& indices) {
+  bool contiguous = true;
+  for (size_t i = 0; i < indices.size(); ++i)
+    contiguous = contiguous && indices[i] == static_cast<int>(i);
+  if (contiguous) return "0-" + std::to_string(indices.size() - 1);
+  std::string spec;
+  for (int i : indices) spec += (spec.empty() ? "" : ",") + std::to_string(i);
+  return spec;
+}
+
 std::string SbatchScript(const BatchRun& run, Stage stage, int throttle) {
   const StageResources& r = run.config.Of(stage).resources;
   const std::string name = StageName(stage);
@@ -51,7 +63,7 @@ std::string SbatchScript(const BatchRun& run, Stage stage, int throttle) {
                   run.layout.Scenes().string() + ".\n";
   s += "#SBATCH --job-name=scenelabel-" + name + "\n";
   if (stage != Stage::kExport) {
-    s += "#SBATCH --array=0-" + std::to_string(run.scenes.size() - 1) +
+    s += "#SBATCH --array=" + ArraySpec(run.scene_indices) +
          (throttle > 0 ? "%" + std::to_string(throttle) : "") + "\n";
     s += "#SBATCH --output=" + (logs / (name + "-%a.out")).string() + "\n";
   } else {
@@ -63,7 +75,7 @@ std::string SbatchScript(const BatchRun& run, Stage stage, int throttle) {
   if (!r.partition.empty()) s += "#SBATCH --partition=" + r.partition + "\n";
   for (const std::string& a : r.sbatch_args) s += "#SBATCH " + a + "\n";
   std::string command;
-  for (const std::string& a : RunTaskArgs(run, stage, -1)) command += ShellQuote(a) + " ";
+  for (const std::string& a : RunTaskArgs(run, stage, "")) command += ShellQuote(a) + " ";
   if (stage != Stage::kExport) command += "--index \"$SLURM_ARRAY_TASK_ID\"";
   return s + "exec " + command + "\n";
 }

@@ -46,12 +46,16 @@ void RunCommandHere(const std::vector<std::string>& command) {
 }
 
 // Checks each stage's options with the stage's own command-line parser, without running it.
+// Thrown once a command line is parsed and checked, before the command would run.
+struct Parsed {};
+
 void CheckStageOptions(const BatchConfig& config, const fs::path& source) {
   for (Stage stage : AllStages()) {
     CLI::App app{"scenelabel"};
     AddAllCommands(app);
-    CLI::App* cmd = app.get_subcommand(StageName(stage));
-    cmd->callback(std::function<void()>());
+    // The root's parse-complete callback runs after every value is converted and checked and
+    // before any subcommand's callback (which must stay: it owns the values the options fill).
+    app.parse_complete_callback([] { throw Parsed{}; });
     std::vector<std::string> args = {"scenelabel", StageName(stage), "/nonexistent/x"};
     if (stage == Stage::kImport) args.insert(args.end(), {"--out", "/nonexistent/y"});
     if (stage == Stage::kExport) args.insert(args.end(), {"--format", "coco", "--out", "/n/z"});
@@ -60,9 +64,12 @@ void CheckStageOptions(const BatchConfig& config, const fs::path& source) {
     std::vector<char*> argv = Argv(args);
     try {
       app.parse(static_cast<int>(args.size()), argv.data());
+    } catch (const Parsed&) {
+      continue;
     } catch (const CLI::ParseError& e) {
       throw InputError(source.string(), StageName(stage), e.what());
     }
+    SL_CHECK_MSG(false, "the command ran while its options were only being checked");
   }
 }
 
@@ -80,13 +87,18 @@ std::set<Stage> ParseStages(const std::string& text) {
 }
 
 // The config for a run: --config, else <dataset>/batch.json, else the last batch's, else the
-// defaults.
-BatchConfig ChooseConfig(const std::string& option, const BatchLayout& layout) {
-  if (!option.empty()) return ReadBatchConfig(option);
-  if (fs::exists(layout.dataset / "batch.json"))
-    return ReadBatchConfig(layout.dataset / "batch.json");
-  if (fs::exists(layout.Config())) return ReadBatchConfig(layout.Config());
-  return DefaultBatchConfig();
+// defaults; then the --set overrides.
+BatchConfig ChooseConfig(const std::string& option, const std::vector<std::string>& overrides,
+                         const BatchLayout& layout, fs::path* source) {
+  *source = !option.empty()                             ? fs::path(option)
+            : fs::exists(layout.dataset / "batch.json") ? layout.dataset / "batch.json"
+            : fs::exists(layout.Config())               ? layout.Config()
+                                                        : fs::path();
+  if (!source->empty() && !fs::is_regular_file(*source))
+    throw InputError(source->string(), "", "file not found");
+  const std::string text = source->empty() ? "{}" : ReadTextFile(*source);
+  if (source->empty()) *source = "--set";
+  return ParseBatchConfig(ApplyConfigOverrides(text, overrides, "--set"), source->string());
 }
 
 BatchConfig RecordedConfig(const BatchLayout& layout) {
@@ -119,6 +131,7 @@ fs::path ThisProgram() {
 struct RunArgs {
   std::vector<std::string> inputs;
   std::string out, config, stages, scenes, engine = "local", memory;
+  std::vector<std::string> overrides;
   bool retry_failed = false, wait = false, dry_run = false;
   int throttle = -1, cores = 0;
 };
@@ -132,8 +145,9 @@ int RunBatch(const RunArgs& a) {
   const BatchLayout layout(fs::absolute(a.out).lexically_normal());
   BatchRun run;
   run.layout = layout;
-  run.config = ChooseConfig(a.config, layout);
-  CheckStageOptions(run.config, a.config.empty() ? layout.Config() : fs::path(a.config));
+  fs::path source;
+  run.config = ChooseConfig(a.config, a.overrides, layout, &source);
+  CheckStageOptions(run.config, source);
   run.stages = ParseStages(a.stages);
   run.retry_failed = a.retry_failed;
   run.program = ThisProgram();
@@ -147,6 +161,10 @@ int RunBatch(const RunArgs& a) {
   WriteFileAtomic(layout.Config(), run.config.text);
   CleanLeftovers(layout, all);
   run.scenes = OnlyScenes(all, a.scenes);
+  for (const BatchScene& s : run.scenes) {
+    for (size_t i = 0; i < all.size(); ++i)
+      if (all[i].name == s.name) run.scene_indices.push_back(static_cast<int>(i));
+  }
   if (a.dry_run && a.engine == "local") {
     const BatchStatus status = ComputeBatchStatus(layout, run.config, run.scenes, nullptr);
     std::fputs(FormatBatchStatus(status).c_str(), stdout);
@@ -154,12 +172,7 @@ int RunBatch(const RunArgs& a) {
                 layout.Scenes().c_str());
     return 0;
   }
-  if (a.engine == "slurm") {
-    if (!a.scenes.empty())
-      throw InputError("--scenes", "",
-                       "expected all scenes with --engine slurm (one array per stage)");
-    return SubmitSlurmBatch(run, {a.wait, a.dry_run, a.throttle});
-  }
+  if (a.engine == "slurm") return SubmitSlurmBatch(run, {a.wait, a.dry_run, a.throttle});
   LocalEngineOptions options;
   options.cores = a.cores;
   if (!a.memory.empty()) {
@@ -184,7 +197,7 @@ void RedirectToLog(const fs::path& log) {
 }
 
 int RunTask(const std::string& dataset, const std::string& stage_name, int index,
-            const std::string& scene_name) {
+            const std::string& scene_name, bool retry_failed) {
   const BatchLayout layout(fs::absolute(dataset).lexically_normal());
   const BatchConfig config = RecordedConfig(layout);
   const auto stage = ParseStage(stage_name);
@@ -206,7 +219,7 @@ int RunTask(const std::string& dataset, const std::string& stage_name, int index
   if (!scene)
     throw InputError("--index/--scene", "", "expected a scene of " + layout.Scenes().string());
   if (slurm) RedirectToLog(layout.TaskLog(scene->name, stage_name));
-  return RunSceneTask(SceneTask(layout, config, *scene, *stage), RunCommandHere);
+  return RunSceneTask(SceneTask(layout, config, *scene, *stage), RunCommandHere, retry_failed);
 }
 
 void AddStatus(CLI::App* batch) {
@@ -236,6 +249,7 @@ void AddRunTask(CLI::App* batch) {
   struct Args {
     std::string dataset, stage, scene;
     int index = -1;
+    bool retry_failed = false;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = batch->add_subcommand(
@@ -246,6 +260,8 @@ void AddRunTask(CLI::App* batch) {
                   "The scene's position in .batch/scenes.json, from 0 (default: "
                   "$JOB_COMPLETION_INDEX of a Kubernetes Indexed Job, else $SLURM_ARRAY_TASK_ID)");
   cmd->add_option("--scene", args->scene, "... or its name");
+  cmd->add_flag("--retry-failed", args->retry_failed,
+                "Run it even when it failed before on the same inputs");
   cmd->callback([args]() {
     int index = args->index;
     for (const char* variable : {"JOB_COMPLETION_INDEX", "SLURM_ARRAY_TASK_ID"}) {
@@ -255,7 +271,7 @@ void AddRunTask(CLI::App* batch) {
       if (!parsed || *parsed < 0) throw InputError(variable, "", "expected a task index");
       index = static_cast<int>(*parsed);
     }
-    const int status = RunTask(args->dataset, args->stage, index, args->scene);
+    const int status = RunTask(args->dataset, args->stage, index, args->scene, args->retry_failed);
     if (status != 0) throw CLI::RuntimeError(status);
   });
 }
@@ -273,6 +289,11 @@ void AddBatchCommand(CLI::App& app) {
   cmd->add_option("--out,-o", args->out, "The dataset folder");
   cmd->add_option("--config", args->config,
                   "Stage options and resources (JSON; default <dataset>/batch.json)");
+  cmd->add_option("--set", args->overrides,
+                  "Override the config: integrate.cpus=4, label.options.every=2, "
+                  "slurm.partition=debug (repeatable)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   cmd->add_option("--stages", args->stages, "Only these stages: import,integrate,label,export");
   cmd->add_option("--scenes", args->scenes, "Only these scenes, by name: a,b,...");
   cmd->add_option("--engine", args->engine, "local (default) or slurm")->capture_default_str();

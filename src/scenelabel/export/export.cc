@@ -39,11 +39,16 @@ const LabelInstance* ExportScene::Instance(int instance) const {
   return nullptr;
 }
 
-const ExportClass& ExportDataset::Class(int class_id) const {
+const ExportClass* ExportDataset::FindClass(int class_id) const {
   for (const ExportClass& c : classes)
-    if (c.class_id == class_id) return c;
-  SL_CHECK(false);
-  return classes.front();
+    if (c.class_id == class_id) return &c;
+  return nullptr;
+}
+
+const ExportClass& ExportDataset::Class(int class_id) const {
+  const ExportClass* c = FindClass(class_id);
+  SL_CHECK(c != nullptr);
+  return *c;
 }
 
 std::vector<int> AllObjects(const ExportFrame& frame) {
@@ -201,6 +206,12 @@ ExportFrame ReadExportFrame(const ExportScene& scene, const LabelledFrame& frame
     if (row.visible_fraction < options.min_visible_fraction) {
       ++*skipped;
       continue;
+    }
+    if (!dataset.FindClass(row.class_id)) {
+      throw InputError(labels.Bbox2dCsv(frame.stem).string(),
+                       "instance " + std::to_string(row.instance),
+                       "class_id " + std::to_string(row.class_id) +
+                           " is in neither instances.json nor metadata.json");
     }
     ExportObject o;
     o.instance = row.instance;

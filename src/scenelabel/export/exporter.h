@@ -75,7 +75,8 @@ struct ExportDataset {
   std::vector<ExportClass> classes;
   const std::vector<ExportScene>* scenes = nullptr;
 
-  const ExportClass& Class(int class_id) const;  // SL_CHECKs that it exists
+  const ExportClass* FindClass(int class_id) const;  // nullptr when there is none
+  const ExportClass& Class(int class_id) const;      // SL_CHECKs that it exists
 };
 
 // What one WriteFrame wrote: the objects (indices into ExportFrame::objects) that went into the
