@@ -96,16 +96,7 @@ class BatchE2E : public ::testing::Test {
         testing::CopyTree(captures_ / "c1", captures_ / "bad_video");
         fs::resize_file(captures_ / "bad_video" / "rgb.mp4", 3000);
         testing::CopyTree(captures_ / "c2", captures_ / "bad_pose");
-        std::vector<std::string> lines =
-            SplitLines(ReadTextFile(captures_ / "bad_pose/odometry.csv"));
-        std::vector<std::string> f = SplitFields(lines[5], ',');
-        f[3] = " nan";
-        std::string row;
-        for (size_t i = 0; i < f.size(); ++i) row += (i ? "," : "") + f[i];
-        lines[5] = row;
-        std::string text;
-        for (const std::string& l : lines) text += l + "\n";
-        testing::WriteText(captures_ / "bad_pose/odometry.csv", text);
+        testing::ReplaceCsvField(captures_ / "bad_pose/odometry.csv", 5, 3, " nan");
       }
     }
     EXPECT_TRUE(error.empty()) << error;

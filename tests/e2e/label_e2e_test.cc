@@ -466,16 +466,7 @@ TEST_F(LabelE2E, BadInputGivesOneLineAndKeepsTheLabels) {
 
   // export: a bbox_2d row whose class is nowhere in the dataset names the file and the row.
   const fs::path csv = scene / "labels" / "bbox_2d" / "000000.csv";
-  std::vector<std::string> rows = SplitLines(ReadTextFile(csv));
-  ASSERT_GE(rows.size(), 2u);
-  std::vector<std::string> fields = SplitFields(rows[1], ',');
-  fields[1] = "17";
-  std::string row;
-  for (size_t i = 0; i < fields.size(); ++i) row += (i ? "," : "") + fields[i];
-  rows[1] = row;
-  std::string text;
-  for (const std::string& line : rows) text += line + "\n";
-  testing::WriteText(csv, text);
+  testing::ReplaceCsvField(csv, 1, 1, "17");
   testing::ExpectInputError(RunCli({"export", scene.string(), "--format", "coco", "--out",
                                     (work_.path() / "coco-bad").string()}),
                             csv.string(), "class_id 17");

@@ -12,6 +12,8 @@
 #include <random>
 #include <sstream>
 
+#include "scenelabel/util/text.h"
+
 namespace scenelabel::testing {
 namespace fs = std::filesystem;
 
@@ -184,6 +186,20 @@ std::string MakeSynthScene(const fs::path& dir, int seed, int frames,
     runs.push_back(args);
   }
   return RunCliCached(dir, runs);
+}
+
+void ReplaceCsvField(const fs::path& path, size_t line, size_t column, const std::string& value) {
+  std::vector<std::string> lines = SplitLines(ReadTextFile(path));
+  ASSERT_LT(line, lines.size()) << path;
+  std::vector<std::string> fields = SplitFields(lines[line], ',');
+  ASSERT_LT(column, fields.size()) << path << " line " << line;
+  fields[column] = value;
+  std::string row;
+  for (size_t i = 0; i < fields.size(); ++i) row += (i ? "," : "") + fields[i];
+  lines[line] = row;
+  std::string text;
+  for (const std::string& l : lines) text += l + "\n";
+  WriteText(path, text);
 }
 
 void WriteText(const fs::path& path, const std::string& text) {

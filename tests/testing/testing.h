@@ -75,6 +75,10 @@ std::string FieldRejected(const Options& options) {
   return "";
 }
 
+// Sets field `column` of line `line` (0-based, the header is line 0) of a comma-separated file.
+void ReplaceCsvField(const std::filesystem::path& path, size_t line, size_t column,
+                     const std::string& value);
+
 // Writes text to a file (creating parent folders).
 void WriteText(const std::filesystem::path& path, const std::string& text);
 // Copies a folder recursively.
