@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -23,7 +24,21 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--seed", args->options.seed, "Random seed (same seed, same capture)")
       ->capture_default_str();
   cmd->add_option("--frames", args->options.frames, "Number of frames")->capture_default_str();
-  cmd->add_option("--objects", args->options.objects, "Number of objects (1..12)")
+  cmd->add_option("--preset", args->options.preset,
+                  "simple: five kinds of objects apart on a floor; clutter: the paper's eight "
+                  "categories close together among furniture, loose overlapping boxes, ARKit-like "
+                  "drift")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, SynthPreset>{{"simple", SynthPreset::kSimple},
+                                             {"clutter", SynthPreset::kClutter}},
+          CLI::ignore_case))
+      ->default_str("simple");
+  cmd->add_option("--layout", args->options.layout,
+                  "clutter: auto (from the seed), touching, side-by-side, stacked, table, shelf, "
+                  "container or wall")
+      ->capture_default_str();
+  cmd->add_option("--objects", args->options.objects,
+                  "Number of objects (1..12; 0: the preset's, simple 5, clutter 6..8)")
       ->capture_default_str();
   cmd->add_option("--noise", args->options.noise,
                   "Scale of depth noise and odometry drift (0 = exact)")
@@ -42,6 +57,7 @@ void AddSynthCommand(CLI::App& app) {
   cmd->callback([args]() {
     ValidateOptions(args->options, {{"frames", "--frames"},
                                     {"objects", "--objects"},
+                                    {"layout", "--layout"},
                                     {"noise", "--noise"},
                                     {"color_size", "--width/--height"},
                                     {"depth_size", "--depth-width/--depth-height"},

@@ -69,6 +69,7 @@ struct GroundTruthLayout {
   std::filesystem::path Frames() const { return root / "frames.csv"; }
   std::filesystem::path SceneMesh() const { return root / "scene.ply"; }
   std::filesystem::path Boxes() const { return root / "boxes.json"; }
+  std::filesystem::path Distractors() const { return root / "distractors.json"; }
   std::filesystem::path SynthInfo() const { return root / "synth.json"; }
   std::filesystem::path InstanceDir() const { return root / "instance"; }
   std::filesystem::path InstancePng(const std::string& stem) const {

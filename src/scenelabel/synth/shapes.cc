@@ -86,6 +86,48 @@ Mesh MakeSuperellipsoid(const Eigen::Vector3f& radii, float exponent, int segmen
   return m;
 }
 
+Mesh MakePrism(const std::vector<Eigen::Vector2f>& profile, float depth) {
+  Mesh m;
+  const int n = static_cast<int>(profile.size());
+  const float z = depth / 2;
+  // Side quads with their own vertices (sharp edges), then the two caps as fans.
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2f& a = profile[i];
+    const Eigen::Vector2f& b = profile[(i + 1) % n];
+    const int base = static_cast<int>(m.vertices.size());
+    m.vertices.insert(
+        m.vertices.end(),
+        {{a.x(), a.y(), z}, {a.x(), a.y(), -z}, {b.x(), b.y(), -z}, {b.x(), b.y(), z}});
+    AddQuad(&m, base, base + 1, base + 2, base + 3);
+  }
+  for (const float side : {z, -z}) {
+    const int base = static_cast<int>(m.vertices.size());
+    for (const Eigen::Vector2f& p : profile) m.vertices.emplace_back(p.x(), p.y(), side);
+    for (int i = 1; i + 1 < n; ++i) {
+      if (side > 0)
+        m.triangles.emplace_back(base, base + i, base + i + 1);
+      else
+        m.triangles.emplace_back(base, base + i + 1, base + i);
+    }
+  }
+  return m;
+}
+
+Mesh MakeCylinder(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float radius, int segments) {
+  const Eigen::Vector3f axis = b - a;
+  Mesh m = MakeLathe({{radius, 0.0f}, {radius, axis.norm()}}, segments);
+  const Eigen::Quaterniond rotation = Eigen::Quaterniond::FromTwoVectors(
+      Eigen::Vector3d::UnitY(), axis.cast<double>().normalized());
+  TransformMesh(Rigid3d(rotation, a.cast<double>()), &m);
+  return m;
+}
+
+Mesh MakeBoxAt(const Eigen::Vector3f& size, const Eigen::Vector3f& center) {
+  Mesh m = MakeBox(size);
+  for (Eigen::Vector3f& v : m.vertices) v += center;
+  return m;
+}
+
 void TransformMesh(const Rigid3d& target_from_mesh, Mesh* mesh) {
   for (Eigen::Vector3f& v : mesh->vertices) {
     v = (target_from_mesh * v.cast<double>()).cast<float>();

@@ -6,18 +6,35 @@
 // <out>/ground_truth/boxes.json               (tight true boxes, annotations.json format)
 // <out>/ground_truth/instance/<frame>.png     (uint16 instance masks at colour resolution)
 // <out>/ground_truth/scene.ply                (the true scene mesh, scene frame)
+// <out>/ground_truth/distractors.json        (clutter: the unannotated furniture's true boxes)
 // <out>/ground_truth/synth.json               (options and drift statistics)
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 
 namespace scenelabel {
+
+// What the capture shows. `simple`: five kinds of objects standing apart on the floor, exact
+// loose boxes a few centimetres larger, gentle drift (the generator of the first releases).
+// `clutter`: the paper's eight categories, six to eight objects standing close together (touching,
+// stacked, side by side, on a table or a shelf, in an open container, against a wall) among
+// unannotated furniture; user boxes as people draw them (-5 %..+20 % per axis, off-centre, yaw
+// off by up to 10 degrees, overlapping where objects are close); ARKit-like odometry (scale
+// error, yaw drift, a wandering velocity bias, relocalisation jumps); exposure changes and motion
+// blur in the colour.
+enum class SynthPreset { kSimple, kClutter };
 
 struct SynthOptions {
   uint64_t seed = 0;
   int frames = 300;
-  int objects = 5;     // 1..12; the first five are one of each class
+  SynthPreset preset = SynthPreset::kSimple;
+  // The clutter preset's arrangement: "auto" (from the seed: consecutive seeds cycle through all)
+  // or a ClutterModeName ("touching", "side-by-side", "stacked", "table", "shelf", "container",
+  // "wall").
+  std::string layout = "auto";
+  int objects = 0;     // 0: the preset's (simple 5, clutter 6..8); else 1..12
   double noise = 1.0;  // scales depth noise and odometry drift; 0 = exact data
   int color_width = 1920;
   int color_height = 1440;

@@ -3,11 +3,13 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <vector>
 
 #include "scenelabel/geometry/pinhole_camera.h"
 #include "scenelabel/geometry/rigid3d.h"
+#include "scenelabel/render/rasterizer.h"
 #include "scenelabel/render/ray_caster.h"
 #include "scenelabel/synth/synth_scene.h"
 
@@ -18,9 +20,11 @@ class SynthRenderer {
   // `world` must outlive the renderer; poses passed to the methods are in the world's frame.
   explicit SynthRenderer(const SynthWorld& world);
 
-  // 8-bit BGR image and uint16 instance ids (0 = background, k = k-th object).
+  // 8-bit BGR image and uint16 instance ids (0 = background, k = k-th object). With
+  // shading_step n > 1 the colour is shaded at 1/n of the size and scaled up (a camera's softer
+  // detail, and n^2 times less shading); the instance ids stay exact at full size.
   void RenderColor(const PinholeCamera& camera, const Rigid3d& world_from_camera, cv::Mat* bgr,
-                   cv::Mat* instance) const;
+                   cv::Mat* instance, int shading_step = 1) const;
 
   // uint16 depth in mm and uint8 confidence 0/1/2. Depth is rendered at twice the resolution
   // and averaged 2x2, so that pixels straddling an edge mix both depths (flying pixels, as phone
@@ -29,8 +33,16 @@ class SynthRenderer {
                    uint64_t seed, cv::Mat* depth_mm, cv::Mat* confidence) const;
 
  private:
+  RasterImage Rasterize(const PinholeCamera& camera, const Rigid3d& world_from_camera) const;
+  void Shade(const PinholeCamera& camera, const Rigid3d& world_from_camera,
+             const RasterImage& image, cv::Mat* bgr) const;
+
   const SynthWorld& world_;
-  RayCaster caster_;
+  RayCaster caster_;  // depth: exact rays at twice the depth resolution
+  // Colour: all surfaces in one rasterizer (about 20x faster than rays at 1920x1440), with each
+  // triangle's surface and its index there.
+  std::unique_ptr<Rasterizer> rasterizer_;
+  std::vector<int> triangle_surface_, triangle_local_;
 };
 
 }  // namespace scenelabel

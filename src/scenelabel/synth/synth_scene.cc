@@ -88,16 +88,6 @@ Mesh BuildObjectMesh(int class_id, std::mt19937_64& rng, Vec3* size) {
   }
 }
 
-Material RandomMaterial(std::mt19937_64& rng) {
-  std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  Material m;
-  m.base_color = Vec3(0.2f + 0.7f * u(rng), 0.2f + 0.7f * u(rng), 0.2f + 0.7f * u(rng));
-  m.second_color = m.base_color * (0.4f + 0.3f * u(rng));
-  m.pattern_scale = 15.0f + 25.0f * u(rng);
-  m.pattern = static_cast<int>(rng() % 3);
-  return m;
-}
-
 void AddRoom(SynthWorld* world, std::mt19937_64& rng) {
   const float s = world->room_half_size, h = world->room_height;
   auto quad = [](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
@@ -135,6 +125,16 @@ void AddRoom(SynthWorld* world, std::mt19937_64& rng) {
 }
 
 }  // namespace
+
+Material RandomMaterial(std::mt19937_64& rng) {
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  Material m;
+  m.base_color = Vec3(0.2f + 0.7f * u(rng), 0.2f + 0.7f * u(rng), 0.2f + 0.7f * u(rng));
+  m.second_color = m.base_color * (0.4f + 0.3f * u(rng));
+  m.pattern_scale = 15.0f + 25.0f * u(rng);
+  m.pattern = static_cast<int>(rng() % 3);
+  return m;
+}
 
 const std::vector<std::string>& SynthClassNames() {
   static const std::vector<std::string> kNames = {"box", "bottle", "pole", "pouf", "stool"};

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -32,12 +33,31 @@ struct SynthObject {
   OrientedBox true_box;  // tight box in the floor frame, gravity-aligned
 };
 
+// Where the camera walks: an arc around `center` (floor frame x, z), looking at objects around
+// `target_height`. A scene against a wall keeps the arc on the open side: centred on the
+// direction `arc_center` (radians, as in MakeHandheldTrajectory) and at most `max_sweep` wide.
+struct SynthView {
+  Eigen::Vector2f center = Eigen::Vector2f::Zero();
+  float radius = 1.35f;
+  float target_height = 0.25f;
+  float arc_center = 0.0f;
+  float max_sweep = 0.0f;  // 0: any sweep, starting anywhere
+};
+
 struct SynthWorld {
   std::vector<SynthSurface> surfaces;  // room parts first, then one surface per object
   std::vector<SynthObject> objects;    // objects[k - 1] belongs to surfaces with instance k
+  // Unannotated furniture and clutter the scene placed (true boxes, class_name = what it is);
+  // their surfaces have instance 0.
+  std::vector<SynthObject> distractors;
+  std::string layout = "simple";  // how the objects stand (clutter scenes: the clutter mode)
+  SynthView view;
   float room_half_size = 2.5f;
   float room_height = 2.6f;
 };
+
+// A random surface appearance (colours, pattern and its scale).
+Material RandomMaterial(std::mt19937_64& rng);
 
 // The object classes synth draws from, in class_id order.
 const std::vector<std::string>& SynthClassNames();

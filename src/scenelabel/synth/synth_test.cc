@@ -3,12 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/io/image_io.h"
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/stray_capture.h"
+#include "scenelabel/synth/categories.h"
+#include "scenelabel/synth/clutter_scene.h"
 #include "scenelabel/synth/synth_render.h"
 #include "scenelabel/synth/synth_scene.h"
 #include "scenelabel/synth/synth_trajectory.h"
@@ -54,6 +57,122 @@ TEST(SynthWorld, OneObjectPerClassInsideItsTrueBox) {
     }
     EXPECT_LT(((hi - lo) - box.dimensions).cwiseAbs().maxCoeff(), 0.01) << k;
     EXPECT_NEAR(box.center.y() - box.dimensions.y() / 2, 0.0, 1e-6);  // on the floor
+  }
+}
+
+// Every vertex of `surfaces` with `instance` lies in `box` and the box is tight on each face.
+void ExpectTightBox(const SynthWorld& world, int instance, const OrientedBox& box) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+  int vertices = 0;
+  for (const SynthSurface& s : world.surfaces) {
+    if (s.instance != instance) continue;
+    for (const Eigen::Vector3f& v : s.mesh.vertices) {
+      EXPECT_TRUE(box.Contains(v.cast<double>(), 1e-4)) << instance;
+      const Eigen::Vector3d local = box.rotation.conjugate() * (v.cast<double>() - box.center);
+      lo = lo.cwiseMin(local);
+      hi = hi.cwiseMax(local);
+      ++vertices;
+    }
+  }
+  ASSERT_GT(vertices, 0) << instance;
+  EXPECT_LT(((hi - lo) - box.dimensions).cwiseAbs().maxCoeff(), 1e-4) << instance;
+}
+
+TEST(ClutterWorld, EveryModeGivesTightBoxesAndObjectsThatDoNotInterpenetrate) {
+  for (int m = 0; m < static_cast<int>(ClutterMode::kNumModes); ++m) {
+    ClutterWorldOptions options;
+    options.seed = 100 + m;
+    options.mode = static_cast<ClutterMode>(m);
+    const SynthWorld world = BuildClutterWorld(options);
+    SCOPED_TRACE(world.layout);
+    EXPECT_EQ(world.layout, ClutterModeName(options.mode));
+    ASSERT_GE(world.objects.size(), 6u);
+    ASSERT_LE(world.objects.size(), 8u);
+    for (size_t k = 0; k < world.objects.size(); ++k) {
+      const SynthObject& object = world.objects[k];
+      ASSERT_GE(object.class_id, 0);
+      ASSERT_LT(object.class_id, kNumClutterClasses);
+      EXPECT_EQ(object.class_name, ClutterClassNames()[object.class_id]);
+      ExpectTightBox(world, static_cast<int>(k) + 1, object.true_box);
+      EXPECT_GE(object.true_box.center.y() - object.true_box.dimensions.y() / 2, -1e-6);
+      // No other object's vertex is inside this object's box shrunk by 2 mm.
+      OrientedBox inner = object.true_box;
+      inner.dimensions -= Eigen::Vector3d::Constant(0.004);
+      for (const SynthSurface& s : world.surfaces) {
+        if (s.instance == 0 || s.instance == static_cast<int>(k) + 1) continue;
+        for (const Eigen::Vector3f& v : s.mesh.vertices)
+          ASSERT_FALSE(inner.Contains(v.cast<double>())) << object.class_name << " holds a vertex";
+      }
+    }
+    const bool needs_furniture = options.mode == ClutterMode::kTable ||
+                                 options.mode == ClutterMode::kShelf ||
+                                 options.mode == ClutterMode::kContainer;
+    const std::string wanted = options.mode == ClutterMode::kTable   ? "table"
+                               : options.mode == ClutterMode::kShelf ? "shelf"
+                                                                     : "open container";
+    bool found = false;
+    for (const SynthObject& d : world.distractors) found = found || d.class_name == wanted;
+    EXPECT_EQ(found, needs_furniture);
+    EXPECT_GE(world.distractors.size(), 1u);  // at least the chair
+    if (options.mode == ClutterMode::kWall) EXPECT_GT(world.view.max_sweep, 0.0f);
+  }
+}
+
+TEST(ClutterWorld, EightSeedsShowAllEightCategoriesAndCycleThroughTheModes) {
+  std::set<int> classes;
+  std::set<std::string> layouts;
+  for (uint64_t seed = 0; seed < 8; ++seed) {
+    ClutterWorldOptions options;
+    options.seed = seed;
+    const SynthWorld world = BuildClutterWorld(options);
+    for (const SynthObject& o : world.objects) classes.insert(o.class_id);
+    layouts.insert(world.layout);
+  }
+  EXPECT_EQ(classes.size(), static_cast<size_t>(kNumClutterClasses));
+  EXPECT_EQ(layouts.size(), static_cast<size_t>(ClutterMode::kNumModes));
+  EXPECT_EQ(FindClutterMode("shelf"), ClutterMode::kShelf);
+  EXPECT_FALSE(FindClutterMode("on the moon").has_value());
+}
+
+TEST(SynthTrajectory, ArkitLikeDriftWandersAndJumps) {
+  TrajectoryOptions options;
+  options.seed = 5;
+  const std::vector<Rigid3d> truth = MakeHandheldTrajectory(options);
+  DriftOptions plain;
+  plain.scale_error = plain.yaw_drift_deg_per_m = plain.position_noise_m = 0;
+  DriftOptions jumps = plain;
+  jumps.jumps = 1;
+  const std::vector<Rigid3d> jumped = AddVioDrift(truth, jumps);
+  // Without any other error the one jump is the only step between odometry and truth.
+  int steps = 0;
+  for (size_t i = 1; i < truth.size(); ++i) {
+    const double before = (jumped[i - 1].translation - truth[i - 1].translation).norm();
+    const double after = (jumped[i].translation - truth[i].translation).norm();
+    if (std::abs(after - before) > 1e-9) {
+      ++steps;
+      EXPECT_GE(after, 0.01 - 1e-9);
+      EXPECT_LE(after, 0.03 * 1.05);
+    }
+  }
+  EXPECT_EQ(steps, 1);
+  DriftOptions bias = plain;
+  bias.velocity_bias_walk = 0.004;
+  const std::vector<Rigid3d> biased = AddVioDrift(truth, bias);
+  const double end_error = (biased.back().translation - truth.back().translation).norm();
+  EXPECT_GT(end_error, 0.005);
+  EXPECT_LT(end_error, 0.3);
+}
+
+TEST(SynthTrajectory, AnArcOnOneSideStaysThere) {
+  TrajectoryOptions options;
+  options.seed = 3;
+  options.center_z = 0.2;
+  options.arc_center = M_PI / 2;
+  options.max_sweep = 2.0;
+  for (const Rigid3d& pose : MakeHandheldTrajectory(options)) {
+    const double angle = std::atan2(pose.translation.z() - 0.2, pose.translation.x());
+    EXPECT_GT(angle, M_PI / 2 - 1.0 - 0.05);
+    EXPECT_LT(angle, M_PI / 2 + 1.0 + 0.05);
   }
 }
 
@@ -109,16 +228,18 @@ TEST(SynthRender, NoiselessDepthMatchesTheMeshAndMasksMatchColour) {
   }
   EXPECT_GT(compared, camera.width * camera.height / 2);
   renderer.RenderColor(camera, pose, &bgr, &instance);
-  int object_pixels = 0;
+  // Colour is rasterized, depth ray-cast: they agree but for a few pixels on edges.
+  int object_pixels = 0, differ = 0;
   for (int r = 0; r < camera.height; ++r) {
     for (int c = 0; c < camera.width; ++c) {
       const int mesh = hits.mesh[hits.Index(r, c)];
       ASSERT_GE(mesh, 0);  // inside a closed room every ray hits something
-      EXPECT_EQ(instance.at<uint16_t>(r, c), world.surfaces[mesh].instance);
+      differ += instance.at<uint16_t>(r, c) != world.surfaces[mesh].instance;
       object_pixels += instance.at<uint16_t>(r, c) > 0;
     }
   }
   EXPECT_GT(object_pixels, 50);
+  EXPECT_LE(differ, camera.width * camera.height / 200);
 }
 
 TEST(Synth, WritesACaptureDeterministically) {
@@ -154,6 +275,43 @@ TEST(Synth, WritesACaptureDeterministically) {
                 1e-9);
   }
   EXPECT_THROW(WriteSynthCapture(dir / "a", SmallOptions(9)), InputError);  // exists, no --force
+}
+
+TEST(Synth, ClutterCapturesHaveLooseBoxesAsPeopleDrawThemAndTheirFurniture) {
+  testing::TempDir dir;
+  SynthOptions options = SmallOptions(3);
+  options.preset = SynthPreset::kClutter;
+  WriteSynthCapture(dir / "a", options);
+  const Annotations loose = ReadAnnotations(dir / "a" / "annotations.json");
+  const Annotations tight =
+      ParseAnnotations(ReadJsonFile(dir / "a" / "ground_truth" / "boxes.json"), "boxes.json");
+  ASSERT_EQ(loose.boxes.size(), tight.boxes.size());
+  ASSERT_GE(loose.boxes.size(), 6u);
+  for (size_t k = 0; k < loose.boxes.size(); ++k) {
+    const OrientedBox& l = loose.boxes[k].box;
+    const OrientedBox& t = tight.boxes[k].box;
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(l.dimensions[a], 0.95 * t.dimensions[a] - 1e-9);
+      EXPECT_LE(l.dimensions[a], 1.2 * t.dimensions[a] + 1e-9);
+    }
+    EXPECT_LE(Eigen::AngleAxisd(l.rotation.conjugate() * t.rotation).angle(),
+              10.0 * M_PI / 180 + 1e-9);
+    const Eigen::Vector3d d = l.center - t.center;
+    EXPECT_LE(std::hypot(d.x(), d.z()), 0.03 * std::sqrt(2.0) + 1e-9);
+    const double bottom_shift =
+        (l.center.y() - l.dimensions.y() / 2) - (t.center.y() - t.dimensions.y() / 2);
+    EXPECT_GE(bottom_shift, -0.015 - 1e-9);
+    EXPECT_LE(bottom_shift, 0.01 + 1e-9);
+  }
+  const nlohmann::json distractors = ReadJsonFile(dir / "a" / "ground_truth" / "distractors.json");
+  EXPECT_EQ(distractors["names"].size(), distractors["bounding_boxes"].size());
+  EXPECT_EQ(distractors["names"][0], "table");  // seed 3 sets a table
+  const DatasetMetadata metadata = ReadMetadata(dir / "a" / "metadata.json");
+  ASSERT_EQ(metadata.classes.size(), static_cast<size_t>(kNumClutterClasses));
+  EXPECT_EQ(metadata.classes[kFoodItem].name, "food_item");
+  SynthOptions bad = options;
+  bad.layout = "on the moon";
+  EXPECT_EQ(testing::FieldRejected(bad), "layout");
 }
 
 }  // namespace

@@ -22,8 +22,10 @@ Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
 std::vector<Rigid3d> MakeHandheldTrajectory(const TrajectoryOptions& o) {
   std::mt19937_64 rng(o.seed * 104729 + 3);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  const double start_angle = 2 * M_PI * u(rng);
-  const double sweep = o.path_length_m / o.radius_m;  // radians along the arc
+  double start_angle = 2 * M_PI * u(rng);
+  double sweep = o.path_length_m / o.radius_m;  // radians along the arc
+  if (o.max_sweep > 0 && sweep > o.max_sweep) sweep = o.max_sweep;
+  if (o.max_sweep > 0) start_angle = o.arc_center - sweep / 2;
   // Smooth hand motion: a few sinusoids with random phases.
   double phase[6];
   for (double& p : phase) p = 2 * M_PI * u(rng);
@@ -33,12 +35,14 @@ std::vector<Rigid3d> MakeHandheldTrajectory(const TrajectoryOptions& o) {
     const double t = i / o.fps;
     const double a = start_angle + sweep * s;
     const double radius = o.radius_m * (1.0 + 0.08 * std::sin(2 * M_PI * s + phase[0]));
-    const Eigen::Vector3d eye(radius * std::cos(a) + 0.01 * std::sin(2.3 * t + phase[1]),
-                              o.eye_height_m + 0.08 * std::sin(2 * M_PI * 1.3 * s + phase[2]) +
-                                  0.005 * std::sin(3.1 * t + phase[3]),
-                              radius * std::sin(a) + 0.01 * std::sin(1.7 * t + phase[4]));
-    const Eigen::Vector3d target(0.12 * std::sin(2 * M_PI * 0.8 * s + phase[5]), 0.25,
-                                 0.12 * std::cos(2 * M_PI * 0.6 * s + phase[1]));
+    const Eigen::Vector3d eye(
+        o.center_x + radius * std::cos(a) + 0.01 * std::sin(2.3 * t + phase[1]),
+        o.eye_height_m + 0.08 * std::sin(2 * M_PI * 1.3 * s + phase[2]) +
+            0.005 * std::sin(3.1 * t + phase[3]),
+        o.center_z + radius * std::sin(a) + 0.01 * std::sin(1.7 * t + phase[4]));
+    const Eigen::Vector3d target(o.center_x + 0.12 * std::sin(2 * M_PI * 0.8 * s + phase[5]),
+                                 o.target_height_m,
+                                 o.center_z + 0.12 * std::cos(2 * M_PI * 0.6 * s + phase[1]));
     Rigid3d pose = LookAt(eye, target);
     // A little roll, as hands do.
     const double roll = 0.04 * std::sin(2 * M_PI * 0.9 * s + phase[3]);
@@ -60,14 +64,28 @@ std::vector<Rigid3d> AddVioDrift(const std::vector<Rigid3d>& truth, const DriftO
   out.reserve(truth.size());
   if (truth.empty()) return out;
   out.push_back(truth.front());
+  // Relocalisation jumps at random frames after the first second.
+  std::vector<size_t> jump_at;
+  for (int j = 0; j < o.jumps && truth.size() > 60; ++j)
+    jump_at.push_back(30 + static_cast<size_t>(u(rng) * (truth.size() - 31)));
+  const double dt = 1.0 / o.fps;
   double walked = 0.0;
   Eigen::Vector3d position = truth.front().translation;
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();
   for (size_t i = 1; i < truth.size(); ++i) {
     const Eigen::Vector3d step = truth[i].translation - truth[i - 1].translation;
     walked += step.norm();
     const Eigen::AngleAxisd drift(yaw_rate * walked, Eigen::Vector3d::UnitY());
-    position +=
-        scale * (drift * step) + o.position_noise_m * Eigen::Vector3d(n(rng), 0.3 * n(rng), n(rng));
+    if (o.velocity_bias_walk > 0)
+      bias += o.velocity_bias_walk * std::sqrt(dt) * Eigen::Vector3d(n(rng), 0.3 * n(rng), n(rng));
+    position += scale * (drift * step) + bias * dt +
+                o.position_noise_m * Eigen::Vector3d(n(rng), 0.3 * n(rng), n(rng));
+    for (const size_t j : jump_at) {
+      if (j != i) continue;
+      const double a = 2 * M_PI * u(rng);
+      const double size = o.jump_min_m + (o.jump_max_m - o.jump_min_m) * u(rng);
+      position += size * Eigen::Vector3d(std::cos(a), 0.3 * (u(rng) - 0.5), std::sin(a));
+    }
     out.emplace_back(Eigen::Quaterniond(drift) * truth[i].rotation, position);
   }
   return out;
