@@ -1,8 +1,15 @@
-// The reference point of the integrate benchmark: Stray's published method, Open3D's legacy
-// ScalableTSDFVolume fed with depth upsampled to the colour resolution (1920x1440), the given
-// poses, the same voxel size, truncation and depth range as ours. Not part of the toolkit.
+// The reference point of the benchmarks: Stray's published method, Open3D's legacy
+// ScalableTSDFVolume (4 voxels of truncation) with the given poses. Two ways to feed it:
+//   default: depth upsampled to the colour resolution (1920x1440), as the integrate benchmark
+//     compares speed against;
+//   --depth-resolution: the depth at its own resolution (256x192) with the colour scaled down to
+//     it, and only high-confidence depth (confidence 2), as the paper's pipeline fuses it; the
+//     label benchmark's baseline mesh.
+// Poses: scene/trajectory.log when there is one, else frames.csv; --poses FILE (a frames.csv)
+// overrides. Not part of the toolkit.
 //
 //   stray_baseline <scene> <out.ply> [--every N] [--voxel-size 0.01] [--max-depth 3]
+//                  [--depth-resolution] [--poses frames.csv]
 #include <open3d/camera/PinholeCameraIntrinsic.h>
 #include <open3d/geometry/Image.h>
 #include <open3d/geometry/RGBDImage.h>
@@ -38,20 +45,39 @@ int main(int argc, char** argv) {
   const std::string out = argv[2];
   int every = 1;
   double voxel = 0.01, max_depth = 3.0;
-  for (int i = 3; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--every")) every = std::atoi(argv[i + 1]);
-    if (!std::strcmp(argv[i], "--voxel-size")) voxel = std::atof(argv[i + 1]);
-    if (!std::strcmp(argv[i], "--max-depth")) max_depth = std::atof(argv[i + 1]);
+  bool depth_resolution = false;
+  std::string poses_file;
+  for (int i = 3; i < argc; ++i) {
+    const bool has_value = i + 1 < argc;
+    if (!std::strcmp(argv[i], "--depth-resolution")) {
+      depth_resolution = true;
+    } else if (has_value && !std::strcmp(argv[i], "--every")) {
+      every = std::atoi(argv[++i]);
+    } else if (has_value && !std::strcmp(argv[i], "--voxel-size")) {
+      voxel = std::atof(argv[++i]);
+    } else if (has_value && !std::strcmp(argv[i], "--max-depth")) {
+      max_depth = std::atof(argv[++i]);
+    } else if (has_value && !std::strcmp(argv[i], "--poses")) {
+      poses_file = argv[++i];
+    } else {
+      std::fprintf(stderr, "stray_baseline: unknown argument %s\n", argv[i]);
+      return 2;
+    }
   }
   o3d::utility::SetVerbosityLevel(o3d::utility::VerbosityLevel::Error);
   const CameraIntrinsics in = ReadCameraIntrinsics(layout.Intrinsics());
   const std::vector<FrameRecord> frames = ReadFramesCsv(layout.FramesCsv());
   std::vector<Rigid3d> poses;
-  if (std::filesystem::exists(layout.TrajectoryLog()))
+  if (!poses_file.empty())
+    for (const auto& f : ReadFramesCsv(poses_file)) poses.push_back(f.world_from_camera);
+  else if (std::filesystem::exists(layout.TrajectoryLog()))
     poses = ReadTrajectoryLog(layout.TrajectoryLog());
   else
     for (const auto& f : frames) poses.push_back(f.world_from_camera);
-  const auto& c = in.color;
+  const cv::Mat first_depth =
+      cv::imread(layout.DepthPath(FrameStem(frames.front().frame)).string(), cv::IMREAD_UNCHANGED);
+  const PinholeCamera c =
+      depth_resolution ? in.color.Scaled(first_depth.cols, first_depth.rows) : in.color;
   const o3d::camera::PinholeCameraIntrinsic intrinsic(c.width, c.height, c.fx, c.fy, c.cx, c.cy);
   o3d::pipelines::integration::ScalableTSDFVolume volume(
       voxel, 4 * voxel, o3d::pipelines::integration::TSDFVolumeColorType::RGB8);
@@ -63,7 +89,17 @@ int main(int argc, char** argv) {
     cv::Mat depth = cv::imread(layout.DepthPath(stem).string(), cv::IMREAD_UNCHANGED);
     cv::Mat rgb, big;
     cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-    cv::resize(depth, big, rgb.size(), 0, 0, cv::INTER_NEAREST);  // upsampled to colour size
+    if (depth_resolution) {
+      cv::resize(rgb, rgb, depth.size(), 0, 0, cv::INTER_AREA);
+      big = depth.clone();
+      const std::filesystem::path conf_path = layout.ConfidencePath(stem);
+      if (std::filesystem::exists(conf_path)) {
+        const cv::Mat confidence = cv::imread(conf_path.string(), cv::IMREAD_UNCHANGED);
+        big.setTo(0, confidence < 2);
+      }
+    } else {
+      cv::resize(depth, big, rgb.size(), 0, 0, cv::INTER_NEAREST);  // upsampled to colour size
+    }
     o3d::geometry::Image color_image, depth_image;
     color_image.Prepare(rgb.cols, rgb.rows, 3, 1);
     std::memcpy(color_image.data_.data(), rgb.data, rgb.total() * 3);

@@ -195,7 +195,7 @@ TEST_F(BatchE2E, AKilledRunnerLeavesNoChildAndTheRerunFinishes) {
   // Kill it once an integrate runs.
   const BatchLayout layout(Dataset());
   bool integrating = false;
-  for (int i = 0; i < 600 && !integrating; ++i) {
+  for (int i = 0; i < 2400 && !integrating; ++i) {  // up to 2 min: a loaded machine imports slowly
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     for (const char* scene : {"c1", "c2", "c3", "c4"})
       integrating = integrating || fs::exists(layout.TaskRunning(scene, "integrate"));

@@ -144,6 +144,27 @@ TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
       nlohmann::json::parse(RunCli({"eval", "labels", plain.string(), "--json"}).out);
   EXPECT_LT(plain_scores["mask_iou_mean"].get<double>(),
             scores["mask_iou_mean"].get<double>() - 0.05);
+
+  // The paper's method as the benchmarks run it: its own mesh (here ours, copied elsewhere),
+  // two-of-three-vertices ownership, scored on its amodal boxes.
+  const fs::path paper = CopyScene("paper");
+  const fs::path mesh = work_.path() / "paper-mesh.ply";
+  fs::copy_file(paper / "scene" / "integrated.ply", mesh);
+  ASSERT_EQ(
+      RunCli({"label", paper.string(), "--mesh", mesh.string(), "--paper-rule", "-q"}).exit_code,
+      0);
+  const nlohmann::json paper_report = ReadJson(paper / "labels" / "label_report.json");
+  EXPECT_TRUE(paper_report["geometry"]["paper_rule"].get<bool>());
+  EXPECT_FALSE(paper_report["geometry"]["refine"].get<bool>());
+  EXPECT_EQ(paper_report["geometry"]["mesh"], mesh.string());
+  const nlohmann::json paper_masks =
+      nlohmann::json::parse(RunCli({"eval", "labels", paper.string(), "--json"}).out);
+  const nlohmann::json paper_amodal = nlohmann::json::parse(
+      RunCli({"eval", "labels", paper.string(), "--amodal-boxes", "--json"}).out);
+  EXPECT_EQ(paper_masks["mask_iou_mean"], paper_amodal["mask_iou_mean"]);
+  EXPECT_NE(paper_masks["box_iou_mean"], paper_amodal["box_iou_mean"]);
+  EXPECT_GT(paper_masks["mask_iou_mean"].get<double>(), 0.5);
+  EXPECT_LT(paper_masks["mask_iou_mean"].get<double>(), scores["mask_iou_mean"].get<double>());
 }
 
 TEST_F(LabelE2E, FramesAndEverySelectFrames) {
@@ -287,8 +308,9 @@ TEST_F(LabelE2E, YoloAndBopFollowTheirSpecs) {
   EXPECT_TRUE(fs::exists(bop / "models" / ("obj_" + FrameStem(obj) + ".ply")));
   const double dims_mm = gt["20"][0]["box_dimensions_mm"][0].get<double>();
   EXPECT_GT(model["diameter"].get<double>(), 0.3 * dims_mm);
-  EXPECT_LE(model["size_x"].get<double>(), dims_mm + 1.0);
-  EXPECT_GE(model["min_x"].get<double>(), -0.5 * dims_mm - 1.0);
+  // The object's own triangles: those crossing a box face reach out by up to a fine voxel (3 mm).
+  EXPECT_LE(model["size_x"].get<double>(), dims_mm + 6.0);
+  EXPECT_GE(model["min_x"].get<double>(), -0.5 * dims_mm - 3.0);
   const cv::Mat depth = ReadDepthPng(dir / "depth" / "000020.png", 320, 240);
   EXPECT_GT(cv::countNonZero(depth), 320 * 240 / 2);
   EXPECT_EQ(camera["20"]["depth_scale"], 1.0);
@@ -436,6 +458,9 @@ TEST_F(LabelE2E, BadInputGivesOneLineAndKeepsTheLabels) {
   ExpectBadLabel(scene, "--fine-voxel", "expected", {"--fine-voxel", "0.5"});
   ExpectBadLabel(scene, "--frames", "not in", {"--frames", "500"});
   ExpectBadLabel(scene, "--frames", "ranges", {"--frames", "3-x"});
+  ExpectBadLabel(scene, "--depth-check", "paper", {"--paper-rule", "--depth-check", "0.05"});
+  ExpectBadLabel(scene, (scene / "none.ply").string(), "expected a triangle mesh",
+                 {"--mesh", (scene / "none.ply").string()});
 
   // A trajectory with a pose too few, then none; a missing mesh; a missing colour frame.
   const fs::path log = scene / "scene" / "trajectory.log";

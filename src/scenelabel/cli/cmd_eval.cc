@@ -158,6 +158,9 @@ void AddLabels(CLI::App* eval) {
   cmd->add_option("--min-pixels", args->options.min_pixels,
                   "Skip ground-truth objects smaller than this in a frame")
       ->capture_default_str();
+  cmd->add_flag("--amodal-boxes", args->options.amodal_boxes,
+                "Score bbox_2d's amodal boxes (occlusion ignored, as the paper's boxes are) "
+                "instead of the visible masks' bounds");
   cmd->add_flag("--json", args->json, "Print the figures as JSON");
   cmd->callback([args]() {
     LabelEvalOptions options = args->options;

@@ -32,6 +32,11 @@ void AddLabelCommand(CLI::App& app) {
                   "Annotation file (default <scene>/annotations.json; one scene only)");
   cmd->add_option("--frames", args->frames, "Frames to label, e.g. 0-99,150 (default all)");
   cmd->add_option("--every", o.every, "Label every N-th frame")->capture_default_str();
+  cmd->add_option("--mesh", o.mesh,
+                  "Label this mesh (PLY, world frame) instead of scene/integrated.ply");
+  cmd->add_flag("--paper-rule", o.paper_rule,
+                "Label as the paper's method does, for comparison: a triangle with two of its "
+                "three vertices in a box is that box's, no support removal, no re-fusion");
   cmd->add_flag("--no-support-removal", args->no_support,
                 "Keep floor and wall pieces inside a box as part of the object");
   cmd->add_flag("--no-refine", args->no_refine,
@@ -47,8 +52,8 @@ void AddLabelCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->callback([args]() {
     LabelOptions options = args->options;
-    options.remove_support = !args->no_support;
-    options.refine = !args->no_refine;
+    options.remove_support = !args->no_support && !options.paper_rule;
+    options.refine = !args->no_refine && !options.paper_rule;
     if (!args->frames.empty()) options.frames = ParseFrameList(args->frames, "--frames");
     ValidateOptions(options, {{"every", "--every"},
                               {"min_fitness", "--min-fitness"},

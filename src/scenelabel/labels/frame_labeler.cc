@@ -92,13 +92,42 @@ void MergeWindows(std::vector<PixelWindow>* windows) {
 
 }  // namespace
 
-LabelMesh PlainLabelMesh(const Mesh& scene, const Annotations& annotations) {
-  const int num_boxes = static_cast<int>(annotations.boxes.size());
-  std::vector<int> by_volume(num_boxes);
+namespace {
+
+// Box indices from the smallest volume up (the smallest box wins where boxes overlap).
+std::vector<int> BoxesBySize(const Annotations& annotations) {
+  std::vector<int> by_volume(annotations.boxes.size());
   std::iota(by_volume.begin(), by_volume.end(), 0);
   std::stable_sort(by_volume.begin(), by_volume.end(), [&](int a, int b) {
     return annotations.boxes[a].box.Volume() < annotations.boxes[b].box.Volume();
   });
+  return by_volume;
+}
+
+}  // namespace
+
+LabelMesh PaperLabelMesh(const Mesh& scene, const Annotations& annotations) {
+  const std::vector<int> by_volume = BoxesBySize(annotations);
+  LabelMesh out;
+  out.mesh = scene;
+  out.owner.assign(scene.triangles.size(), -1);
+  for (size_t t = 0; t < scene.triangles.size(); ++t) {
+    const Eigen::Vector3i& tri = scene.triangles[t];
+    for (const int k : by_volume) {
+      int inside = 0;
+      for (int v = 0; v < 3; ++v)
+        inside += annotations.boxes[k].box.Contains(scene.vertices[tri[v]].cast<double>());
+      if (inside >= 2) {
+        out.owner[t] = k;
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+LabelMesh PlainLabelMesh(const Mesh& scene, const Annotations& annotations) {
+  const std::vector<int> by_volume = BoxesBySize(annotations);
   std::vector<Eigen::AlignedBox3d> bounds;
   for (const BoxAnnotation& b : annotations.boxes) bounds.push_back(b.box.WorldBounds());
   LabelMesh out;
@@ -125,6 +154,7 @@ LabelMesh PlainLabelMesh(const Mesh& scene, const Annotations& annotations) {
 
 struct FrameLabeler::Impl {
   LabelMesh label_mesh;
+  bool clip_to_box = true;
   std::unique_ptr<Rasterizer> scene;
   std::vector<BoxAnnotation> boxes;
   std::vector<BoxTest> tests;
@@ -233,6 +263,8 @@ FrameLabeler::FrameLabeler(LabelMesh mesh, const Annotations& annotations)
 
 FrameLabeler::~FrameLabeler() = default;
 
+void FrameLabeler::SetClipToBox(bool clip) { impl_->clip_to_box = clip; }
+
 const LabelMesh& FrameLabeler::label_mesh() const { return impl_->label_mesh; }
 
 // Where labels can be: a box's surface points project inside the bounds of its projected
@@ -289,7 +321,7 @@ const RasterImage& FrameLabeler::Impl::RenderInstances(const View& view,
         const int k = image.triangle[base + col];  // the owner (SetTriangleValues)
         if (k < 0) continue;
         const float z = 1.0f / image.inv_depth[base + col];
-        if (!tests[k].Contains(view.Point(view.camera, col, row, z))) continue;
+        if (clip_to_box && !tests[k].Contains(view.Point(view.camera, col, row, z))) continue;
         if (lookup && lookup->MeasuredInFront(col, row, z)) continue;
         dst[col] = static_cast<uint16_t>(k + 1);
         (*visible)[k].Add(col, row);
@@ -315,7 +347,7 @@ Bounds FrameLabeler::Impl::AmodalBounds(const View& view, int k, const PixelWind
     for (int col = 0; col < sub.width; ++col) {
       const size_t i = part.Index(row, col);
       if (part.triangle[i] < 0) continue;
-      if (tests[k].Contains(view.Point(sub, col, row, 1.0 / part.inv_depth[i])))
+      if (!clip_to_box || tests[k].Contains(view.Point(sub, col, row, 1.0 / part.inv_depth[i])))
         amodal.Add(col + window.col0, row + window.row0);
     }
   }

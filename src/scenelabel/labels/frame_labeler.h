@@ -73,6 +73,11 @@ struct LabelMesh {
 // Plain ownership: a triangle belongs to the smallest box it meets (exact triangle-box test).
 LabelMesh PlainLabelMesh(const Mesh& scene, const Annotations& annotations);
 
+// The paper's rule, kept as the benchmarks' baseline: a triangle belongs to the smallest box that
+// holds two of its three vertices. (Label with SetClipToBox(false): whole triangles, not cut at
+// the box faces.)
+LabelMesh PaperLabelMesh(const Mesh& scene, const Annotations& annotations);
+
 class FrameLabeler {
  public:
   // `scene`: the scene mesh (scene/integrated.ply) in world coordinates; plain ownership.
@@ -95,6 +100,10 @@ class FrameLabeler {
                     const DepthCheck* depth_check = nullptr) const;
 
   const LabelMesh& label_mesh() const;
+
+  // Whether a pixel of a box's triangle must also lie inside the box (default; triangles are cut
+  // at the box faces). Off for the paper's rule. Set before labelling.
+  void SetClipToBox(bool clip);
 
   // Tolerance of the keypoint visibility test: a keypoint is hidden when the rendered surface at
   // its pixel is nearer than its depth by more than this (metres).

@@ -168,6 +168,12 @@ std::vector<FrameStats> FrameOverlaps(const LabelsLayout& labels,
       gt = ReadLabelMeMask(path, pred.size(), class_by_name, &stats[f].gt_class);
     }
     Accumulate(gt, pred, &stats[f]);
+    if (options.amodal_boxes) {
+      for (const Bbox2dRow& row : ReadBbox2dCsv(labels.Bbox2dCsv(stems[f]))) {
+        const auto it = stats[f].pred.find(row.instance + 1);
+        if (it != stats[f].pred.end()) it->second.box = row.amodal;
+      }
+    }
   });
   return stats;
 }

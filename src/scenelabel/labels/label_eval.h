@@ -23,6 +23,9 @@ struct LabelEvalOptions {
   std::filesystem::path gt_instances;  // folder of instance PNGs, or
   std::filesystem::path labelme;       // folder of LabelMe JSON files
   long long min_pixels = 500;
+  // Score the labels' amodal 2D boxes (bbox_2d's amodal columns) instead of the visible mask's
+  // bounds: the paper's boxes, which ignore occlusion.
+  bool amodal_boxes = false;
 
   void Validate() const;  // throws OptionError naming the field
 };

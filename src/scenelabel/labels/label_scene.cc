@@ -106,7 +106,11 @@ LabelInputs ReadLabelInputs(const fs::path& scene, const LabelOptions& options) 
                      "expected " + std::to_string(in.records.size()) + " poses (one per row of " +
                          layout.FramesCsv().string() + "), got " + std::to_string(in.poses.size()));
   }
-  RequireFile(layout.IntegratedMesh(), "expected the mesh of `scenelabel integrate`; run it first");
+  if (options.mesh.empty())
+    RequireFile(layout.IntegratedMesh(),
+                "expected the mesh of `scenelabel integrate`; run it first");
+  else
+    RequireFile(options.mesh, "expected a triangle mesh (PLY)");
   in.annotations_path = options.annotations.empty() ? layout.Annotations() : options.annotations;
   in.annotations = ReadSceneAnnotations(in.annotations_path);
   in.metadata_path = layout.FindMetadata();
@@ -173,12 +177,18 @@ std::unique_ptr<FrameLabeler> BuildLabeler(const fs::path& scene, const LabelInp
                                            const FrameChoice& choice, const LabelOptions& options,
                                            std::unique_ptr<SceneFrames>* frames,
                                            LabelResult* result) {
-  const SceneLayout layout(scene);
-  Mesh scene_mesh = ReadMesh(layout.IntegratedMesh());
+  const fs::path mesh_path =
+      options.mesh.empty() ? SceneLayout(scene).IntegratedMesh() : options.mesh;
+  Mesh scene_mesh = ReadMesh(mesh_path);
   if (scene_mesh.triangles.empty())
-    throw InputError(layout.IntegratedMesh().string(), "",
-                     "expected a triangle mesh, got no triangles");
+    throw InputError(mesh_path.string(), "", "expected a triangle mesh, got no triangles");
   if (!scene_mesh.HasNormals()) scene_mesh.ComputeVertexNormals();
+  if (options.paper_rule) {
+    auto labeler =
+        std::make_unique<FrameLabeler>(PaperLabelMesh(scene_mesh, in.annotations), in.annotations);
+    labeler->SetClipToBox(false);
+    return labeler;
+  }
   LabelMesh label_mesh = PlainLabelMesh(scene_mesh, in.annotations);
   scene_mesh = Mesh();
   if (options.remove_support)
@@ -243,7 +253,10 @@ nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const F
             {"dropped_frames", choice.dropped}}},
           {"objects", result.objects},
           {"geometry",
-           {{"support_removal", options.remove_support},
+           {{"paper_rule", options.paper_rule},
+            {"mesh",
+             options.mesh.empty() ? std::string("scene/integrated.ply") : options.mesh.string()},
+            {"support_removal", options.remove_support},
             {"support_triangles_released", result.support_triangles},
             {"refine", options.refine},
             {"fine_voxel_size_m", options.fine.voxel_size},
@@ -272,6 +285,8 @@ void LabelOptions::Validate() const {
   if (!(min_fitness >= 0 && min_fitness <= 1)) throw OptionError("min_fitness", "a number in 0..1");
   if (!(depth_check_m >= 0 && depth_check_m < 10))
     throw OptionError("depth_check_m", "metres in [0, 10)");
+  if (paper_rule && depth_check_m > 0)
+    throw OptionError("depth_check_m", "0 with the paper's rule (it has no depth check)");
   ValidateNested("support", [this] { support.Validate(); });
   ValidateNested("fine", [this] { fine.Validate(); });
 }

@@ -20,8 +20,13 @@ struct LabelOptions {
   std::filesystem::path annotations;  // default <scene>/annotations.json
   std::vector<int> frames;            // frame indices (frames.csv) to label; empty = all
   int every = 1;                      // then every n-th of them
+  std::filesystem::path mesh;         // default <scene>/scene/integrated.ply
   bool remove_support = true;
   bool refine = true;  // re-fuse each box finer (needs the depth frames)
+  // The paper's method, for comparison: a triangle is box k's when two of its three vertices are
+  // inside it (the smallest box where boxes overlap), whole triangles drawn (not cut at the box
+  // faces), no support removal, no re-fusion.
+  bool paper_rule = false;
   SupportOptions support;
   RefineOptions fine;
   // Frames whose per-frame fitness in integrate_report.json is below this are dropped.

@@ -168,6 +168,41 @@ TEST_F(FrameLabelerGolden, TriangleStraddlingABoxFaceIsSplitAtTheFace) {
   }
 }
 
+TEST_F(FrameLabelerGolden, ThePapersRuleTakesWholeTrianglesWithTwoVerticesInside) {
+  // One quad (two triangles) at z = 2 from x = -0.2 to 0.2; a box holding x < 0.1: the triangle
+  // with two of its corners inside is the box's, whole (not cut at x = 0.1), the other is not.
+  Mesh quad;
+  quad.vertices = {
+      {-0.2f, -0.2f, 2.0f}, {0.2f, -0.2f, 2.0f}, {0.2f, 0.2f, 2.0f}, {-0.2f, 0.2f, 2.0f}};
+  quad.triangles = {{0, 1, 3}, {1, 2, 3}};  // {0,1,3}: two corners at x = -0.2; {1,2,3}: one
+  Annotations boxes;
+  boxes.boxes = {Box(1, {-0.075, 0.0, 2.0}, {0.35, 0.5, 0.1})};  // x in [-0.25, 0.1]
+  const LabelMesh paper = PaperLabelMesh(quad, boxes);
+  EXPECT_EQ(paper.owner, (std::vector<int32_t>{0, -1}));
+  // Two boxes holding the same two vertices: the smaller wins.
+  boxes.boxes.push_back(Box(2, {-0.1, 0.0, 2.0}, {0.25, 0.45, 0.05}));
+  EXPECT_EQ(PaperLabelMesh(quad, boxes).owner, (std::vector<int32_t>{1, -1}));
+  boxes.boxes.pop_back();
+  FrameLabeler clipped(PaperLabelMesh(quad, boxes), boxes);
+  FrameLabeler whole(PaperLabelMesh(quad, boxes), boxes);
+  whole.SetClipToBox(false);
+  const cv::Mat a = clipped.Label(Camera(), Rigid3d()).instance;
+  const cv::Mat b = whole.Label(Camera(), Rigid3d()).instance;
+  // Row 20 is y = -0.175, where the owned triangle reaches x = 0.175 (the diagonal x = -y), past
+  // the box's face at x = 0.1: whole triangles draw x in (0.1, 0.175), cut ones stop at 0.1.
+  int clipped_pixels = 0, whole_pixels = 0;
+  for (int u = 0; u < 64; ++u) {
+    clipped_pixels += a.at<uint16_t>(20, u) == 1;
+    whole_pixels += b.at<uint16_t>(20, u) == 1;
+    const double x = 2.0 * (u - 31.5) / 40.0;
+    if (x > 0.1 && x < 0.17) {
+      EXPECT_EQ(a.at<uint16_t>(20, u), 0) << u;
+      EXPECT_EQ(b.at<uint16_t>(20, u), 1) << u;
+    }
+  }
+  EXPECT_GT(whole_pixels, clipped_pixels);
+}
+
 TEST_F(FrameLabelerGolden, LabelFilesFollowFormatsAndReadBack) {
   const FrameLabeler labeler(scene_, annotations_);
   const FrameLabels labels = labeler.Label(Camera(), Rigid3d());
@@ -266,6 +301,11 @@ TEST(LabelOptions, DefaultsPassAndNestedFieldsAreNamed) {
   o = LabelOptions();
   o.min_fitness = -0.1;
   EXPECT_EQ(rejected(o), "min_fitness");
+  o = LabelOptions();
+  o.paper_rule = true;
+  EXPECT_EQ(rejected(o), "");
+  o.depth_check_m = 0.05;  // the paper's method has no depth check
+  EXPECT_EQ(rejected(o), "depth_check_m");
 }
 
 }  // namespace

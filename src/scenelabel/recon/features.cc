@@ -1,6 +1,7 @@
 #include "scenelabel/recon/features.h"
 
 #include <cmath>
+#include <cstdio>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -55,9 +56,20 @@ std::optional<Rigid3d> FeaturePose(const Features& source, const Features& targe
   cv::Mat K = (cv::Mat_<double>(3, 3) << camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
   cv::Mat rvec, tvec;
   std::vector<int> inliers;
-  const bool ok = cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, 200, 2.0,
-                                     0.999, inliers, cv::SOLVEPNP_EPNP);
+  // Repeated texture leaves many wrong matches (a quarter right is common): minimal samples of
+  // four (AP3P) and enough iterations to draw an all-inlier one.
+  const bool ok = cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, 3000, 2.0,
+                                     0.999, inliers, cv::SOLVEPNP_AP3P);
   if (!ok || inliers.size() < 15) return std::nullopt;
+  // The sample's pose, refined on all its inliers (Levenberg-Marquardt on reprojection error).
+  std::vector<cv::Point3f> inlier_object;
+  std::vector<cv::Point2f> inlier_image;
+  for (const int i : inliers) {
+    inlier_object.push_back(object[i]);
+    inlier_image.push_back(image[i]);
+  }
+  cv::solvePnP(inlier_object, inlier_image, K, cv::noArray(), rvec, tvec, true,
+               cv::SOLVEPNP_ITERATIVE);
   cv::Mat Rm;
   cv::Rodrigues(rvec, Rm);
   Eigen::Matrix3d R;

@@ -3,4 +3,4 @@ scenelabel_library(synth
           synth_render.cc synth.cc
   DEPS scenelabel_render scenelabel_io
   PRIVATE_DEPS TBB::tbb opencv_imgproc)
-scenelabel_test(synth_test SOURCES synth_test.cc DEPS scenelabel_synth)
+scenelabel_test(synth_test SOURCES synth_test.cc DEPS scenelabel_synth opencv_imgproc)

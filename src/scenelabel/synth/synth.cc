@@ -69,7 +69,7 @@ OrientedBox LooseBox(const OrientedBox& truth, std::mt19937_64& rng, double nois
 
 // The clutter preset's user box, as people draw one: each side -5 %..+20 % off, the centre off
 // by a few centimetres (less on small objects), the yaw off by up to 10 degrees, the bottom from
-// 1.5 cm below to 1 cm above the true one.
+// 1 cm below to 1 cm above the true one.
 OrientedBox LooseClutterBox(const OrientedBox& truth, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   OrientedBox box = truth;
@@ -80,7 +80,7 @@ OrientedBox LooseClutterBox(const OrientedBox& truth, std::mt19937_64& rng) {
   const Eigen::Vector3d offset(std::min(0.03, 0.15 * truth.dimensions.x()) * u(rng), 0,
                                std::min(0.03, 0.15 * truth.dimensions.z()) * u(rng));
   box.center += truth.rotation * offset;
-  const double bottom = truth.center.y() - truth.dimensions.y() / 2 + 0.0125 * u(rng) - 0.0025;
+  const double bottom = truth.center.y() - truth.dimensions.y() / 2 + 0.01 * u(rng);
   box.center.y() = bottom + box.dimensions.y() / 2;
   return box;
 }
@@ -296,10 +296,12 @@ void RenderSynthFrames(const fs::path& root, const SynthWorld& world, const Synt
   video_options.crf = options.crf;
   VideoWriter video(root / "rgb.mp4", options.color_width, options.color_height, video_options);
   Progress progress("synth", options.frames);
-  // Clutter captures shade colour at half size from 1280 pixels wide up: what bounds the
-  // benchmark's time, and a phone's image is not sharp to the pixel either.
-  const int shading_step =
-      options.preset == SynthPreset::kClutter && options.color_width >= 1280 ? 2 : 1;
+  // Clutter captures are rasterized and shaded at half size from 1280 pixels wide up (what
+  // bounds the benchmark's time; a phone's image is not sharp to the pixel either). Simple
+  // captures stay ray-cast, as they always were.
+  const int shading_step = options.preset == SynthPreset::kSimple ? 0
+                           : options.color_width >= 1280          ? 2
+                                                                  : 1;
   const Eigen::Vector3d target(world.view.center.x(), world.view.target_height,
                                world.view.center.y());
   cv::Mat bgr, instance, depth, confidence;

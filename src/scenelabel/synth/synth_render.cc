@@ -91,8 +91,47 @@ void SynthRenderer::Shade(const PinholeCamera& camera, const Rigid3d& world_from
   });
 }
 
+void SynthRenderer::RayCastColor(const PinholeCamera& camera, const Rigid3d& world_from_camera,
+                                 cv::Mat* bgr, cv::Mat* instance) const {
+  HitImage hits;
+  caster_.Render(camera, world_from_camera, &hits);
+  bgr->create(camera.height, camera.width, CV_8UC3);
+  instance->create(camera.height, camera.width, CV_16UC1);
+  const Eigen::Vector3f eye = world_from_camera.translation.cast<float>();
+  tbb::parallel_for(0, camera.height, [&](int row) {
+    cv::Vec3b* out = bgr->ptr<cv::Vec3b>(row);
+    uint16_t* ids = instance->ptr<uint16_t>(row);
+    for (int col = 0; col < camera.width; ++col) {
+      const size_t i = hits.Index(row, col);
+      if (hits.mesh[i] < 0) {
+        out[col] = cv::Vec3b(0, 0, 0);
+        ids[col] = 0;
+        continue;
+      }
+      const SynthSurface& surface = world_.surfaces[hits.mesh[i]];
+      const Eigen::Vector3i& tri = surface.mesh.triangles[hits.triangle[i]];
+      const float u = hits.u[i], v = hits.v[i];
+      const Eigen::Vector3f point = (1 - u - v) * surface.mesh.vertices[tri[0]] +
+                                    u * surface.mesh.vertices[tri[1]] +
+                                    v * surface.mesh.vertices[tri[2]];
+      Eigen::Vector3f normal = ((1 - u - v) * surface.mesh.normals[tri[0]] +
+                                u * surface.mesh.normals[tri[1]] + v * surface.mesh.normals[tri[2]])
+                                   .normalized();
+      if (normal.dot(eye - point) < 0) normal = -normal;
+      const Eigen::Vector3f rgb = ShadeSurface(surface.material, point, normal);
+      out[col] = cv::Vec3b(static_cast<uint8_t>(rgb.z()), static_cast<uint8_t>(rgb.y()),
+                           static_cast<uint8_t>(rgb.x()));
+      ids[col] = static_cast<uint16_t>(surface.instance);
+    }
+  });
+}
+
 void SynthRenderer::RenderColor(const PinholeCamera& camera, const Rigid3d& world_from_camera,
                                 cv::Mat* bgr, cv::Mat* instance, int shading_step) const {
+  if (shading_step <= 0) {
+    RayCastColor(camera, world_from_camera, bgr, instance);
+    return;
+  }
   const RasterImage image = Rasterize(camera, world_from_camera);
   instance->create(camera.height, camera.width, CV_16UC1);
   tbb::parallel_for(0, camera.height, [&](int row) {

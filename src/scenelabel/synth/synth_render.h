@@ -20,9 +20,10 @@ class SynthRenderer {
   // `world` must outlive the renderer; poses passed to the methods are in the world's frame.
   explicit SynthRenderer(const SynthWorld& world);
 
-  // 8-bit BGR image and uint16 instance ids (0 = background, k = k-th object). With
+  // 8-bit BGR image and uint16 instance ids (0 = background, k = k-th object). Rasterized; with
   // shading_step n > 1 the colour is shaded at 1/n of the size and scaled up (a camera's softer
-  // detail, and n^2 times less shading); the instance ids stay exact at full size.
+  // detail, and n^2 times less shading), the instance ids stay exact at full size. shading_step 0
+  // ray-casts every pixel instead (the simple preset's captures, kept as they were).
   void RenderColor(const PinholeCamera& camera, const Rigid3d& world_from_camera, cv::Mat* bgr,
                    cv::Mat* instance, int shading_step = 1) const;
 
@@ -33,6 +34,8 @@ class SynthRenderer {
                    uint64_t seed, cv::Mat* depth_mm, cv::Mat* confidence) const;
 
  private:
+  void RayCastColor(const PinholeCamera& camera, const Rigid3d& world_from_camera, cv::Mat* bgr,
+                    cv::Mat* instance) const;
   RasterImage Rasterize(const PinholeCamera& camera, const Rigid3d& world_from_camera) const;
   void Shade(const PinholeCamera& camera, const Rigid3d& world_from_camera,
              const RasterImage& image, cv::Mat* bgr) const;

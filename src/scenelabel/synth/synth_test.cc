@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <set>
 
 #include "scenelabel/io/annotations.h"
@@ -242,6 +243,29 @@ TEST(SynthRender, NoiselessDepthMatchesTheMeshAndMasksMatchColour) {
   EXPECT_LE(differ, camera.width * camera.height / 200);
 }
 
+TEST(SynthRender, RasterizedColourMatchesRayCastColour) {
+  SynthWorldOptions options;
+  options.seed = 5;
+  const SynthWorld world = BuildSynthWorld(options);
+  const SynthRenderer renderer(world);
+  TrajectoryOptions t;
+  t.seed = 5;
+  t.frames = 3;
+  const Rigid3d pose = MakeHandheldTrajectory(t)[1];
+  PinholeCamera camera{320, 240, 250.0, 250.0, 160.5, 119.0};
+  cv::Mat cast, cast_ids, raster, raster_ids;
+  renderer.RenderColor(camera, pose, &cast, &cast_ids, 0);
+  renderer.RenderColor(camera, pose, &raster, &raster_ids, 1);
+  cv::Mat diff;
+  cv::absdiff(cast, raster, diff);
+  const cv::Scalar mean = cv::mean(diff);
+  EXPECT_LT(mean[0] + mean[1] + mean[2], 3.0);
+  cv::Mat big;
+  cv::cvtColor(diff, big, cv::COLOR_BGR2GRAY);
+  EXPECT_LT(cv::countNonZero(big > 8), camera.width * camera.height / 100);
+  EXPECT_LT(cv::countNonZero(cast_ids != raster_ids), camera.width * camera.height / 200);
+}
+
 TEST(Synth, WritesACaptureDeterministically) {
   testing::TempDir dir;
   const SynthResult a = WriteSynthCapture(dir / "a", SmallOptions(9));
@@ -300,7 +324,7 @@ TEST(Synth, ClutterCapturesHaveLooseBoxesAsPeopleDrawThemAndTheirFurniture) {
     EXPECT_LE(std::hypot(d.x(), d.z()), 0.03 * std::sqrt(2.0) + 1e-9);
     const double bottom_shift =
         (l.center.y() - l.dimensions.y() / 2) - (t.center.y() - t.dimensions.y() / 2);
-    EXPECT_GE(bottom_shift, -0.015 - 1e-9);
+    EXPECT_GE(bottom_shift, -0.01 - 1e-9);
     EXPECT_LE(bottom_shift, 0.01 + 1e-9);
   }
   const nlohmann::json distractors = ReadJsonFile(dir / "a" / "ground_truth" / "distractors.json");
