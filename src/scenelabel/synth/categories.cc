@@ -11,7 +11,6 @@ namespace {
 
 using Vec2 = Eigen::Vector2f;
 using Vec3 = Eigen::Vector3f;
-constexpr float kPi = static_cast<float>(M_PI);
 
 class Draw {
  public:
