@@ -40,11 +40,12 @@ print("%.3f | %.3f | %s" % (r["mask_iou_mean"], r["box_iou_mean"], cls))
 PY
 }
 names=$(python3 -c "import json; print(' | '.join(json.load(open('$CAP/ground_truth/synth.json'))['classes']))")
-plain=$(score "$R" --no-refine --no-support-removal)
-support=$(score "$R" --no-refine)
+plain=$(score "$R" --ownership box --no-refine --no-support-removal)
+support=$(score "$R" --ownership box --no-refine)
+boxrule=$(score "$R" --ownership box)
 refined=$(score "$R")
 check=$(score "$R" --depth-check 0.05)
-odo_plain=$(score "$O" --no-refine --no-support-removal)
+odo_plain=$(score "$O" --ownership box --no-refine --no-support-removal)
 odo=$(score "$O")
 
 # Speed: every frame, default options, on the ~1M-triangle mesh; then without re-fusion.
@@ -68,11 +69,12 @@ cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
   echo
   echo "| poses | labels | mask IoU | box IoU | $names |"
   echo "|---|---|---|---|---|---|---|---|---|"
-  echo "| refined | paper's rule: mesh in the box, occlusion-aware | $plain |"
+  echo "| refined | every triangle meeting the box (smallest box wins), occlusion-aware | $plain |"
   echo "| refined | + support planes removed | $support |"
-  echo "| refined | + each box re-fused at 3 mm (**default**) | $refined |"
+  echo "| refined | + each box re-fused at 3 mm (\`--ownership box\`, the first releases' default) | $boxrule |"
+  echo "| refined | surface ownership, what each box owns re-fused (**default**) | $refined |"
   echo "| refined | default + depth check 5 cm | $check |"
-  echo "| phone odometry (\`integrate --skip-mapping\`) | paper's rule | $odo_plain |"
+  echo "| phone odometry (\`integrate --skip-mapping\`) | every triangle meeting the box | $odo_plain |"
   echo "| phone odometry | default | $odo |"
   echo
   echo "Paper (Stray, hand labels): mask IoU 0.86, box IoU 0.86."

@@ -1,6 +1,6 @@
-add_library(scenelabel_testing STATIC testing/testing.cc)
+add_library(scenelabel_testing STATIC testing/testing.cc testing/meshes.cc)
 target_include_directories(scenelabel_testing PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(scenelabel_testing PUBLIC GTest::gtest scenelabel_util)
+target_link_libraries(scenelabel_testing PUBLIC GTest::gtest scenelabel_util scenelabel_geometry)
 # Where the sources and the CLI binary are; the environment variables of the same names override.
 target_compile_definitions(scenelabel_testing PRIVATE
   SCENELABEL_DEFAULT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -122,6 +122,7 @@ TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
   EXPECT_EQ(report["frames"]["labelled"], 60);
   EXPECT_EQ(report["geometry"]["boxes_refined"], 5);
   EXPECT_GT(report["geometry"]["support_triangles_released"].get<int>(), 0);
+  EXPECT_EQ(report["geometry"]["ownership"], "surface");
 
   const CliResult eval = RunCli({"eval", "labels", scene.string(), "--json"});
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
@@ -459,6 +460,9 @@ TEST_F(LabelE2E, BadInputGivesOneLineAndKeepsTheLabels) {
   ExpectBadLabel(scene, "--frames", "not in", {"--frames", "500"});
   ExpectBadLabel(scene, "--frames", "ranges", {"--frames", "3-x"});
   ExpectBadLabel(scene, "--depth-check", "paper", {"--paper-rule", "--depth-check", "0.05"});
+  ExpectBadLabel(scene, "--reach-max", "expected", {"--reach", "0.05", "--reach-max", "0.03"});
+  ExpectBadLabel(scene, "--crease-weight", "expected", {"--crease-weight", "nan"});
+  ExpectBadLabel(scene, "--ownership", "", {"--ownership", "cage"});
   ExpectBadLabel(scene, (scene / "none.ply").string(), "expected a triangle mesh",
                  {"--mesh", (scene / "none.ply").string()});
 

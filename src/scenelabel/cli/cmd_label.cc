@@ -11,6 +11,39 @@
 namespace scenelabel::cli {
 namespace fs = std::filesystem;
 
+namespace {
+
+// The options of surface ownership (segment/ownership.h).
+void AddOwnershipOptions(CLI::App* cmd, LabelOptions* o, std::string* ownership) {
+  cmd->add_option("--ownership", *ownership,
+                  "Which surfaces are which box's: surface (from the geometry: support surfaces, "
+                  "connectivity, creases, colour; labels may reach a little beyond the box) or "
+                  "box (the smallest box a triangle meets, less support planes around it)")
+      ->check(CLI::IsMember({"surface", "box"}))
+      ->capture_default_str();
+  cmd->add_option("--reach", o->reach.reach_min_m,
+                  "Surface ownership: how far beyond its box an object's surface may be taken, "
+                  "per side, at least (metres)")
+      ->capture_default_str();
+  cmd->add_option("--reach-fraction", o->reach.reach_fraction,
+                  "Surface ownership: the reach per side as a fraction of the box's size along "
+                  "that axis (plus how far a 10-degree turn moves its ends), when above --reach")
+      ->capture_default_str();
+  cmd->add_option("--reach-max", o->reach.reach_max_m,
+                  "Surface ownership: the reach per side at most (metres)")
+      ->capture_default_str();
+  cmd->add_option("--crease-weight", o->reach.concave_weight,
+                  "Surface ownership: how much more a step across an inward fold (where objects "
+                  "meet) costs than a flat one")
+      ->capture_default_str();
+  cmd->add_option("--colour-weight", o->reach.colour_weight,
+                  "Surface ownership: how much more a step across a colour edge costs, per unit "
+                  "of RGB difference")
+      ->capture_default_str();
+}
+
+}  // namespace
+
 void AddLabelCommand(CLI::App& app) {
   struct Args {
     std::vector<std::string> paths;
@@ -19,6 +52,7 @@ void AddLabelCommand(CLI::App& app) {
     LabelOptions options;
     bool no_support = false;
     bool no_refine = false;
+    std::string ownership = "surface";
   };
   auto args = std::make_shared<Args>();
   LabelOptions& o = args->options;
@@ -37,6 +71,7 @@ void AddLabelCommand(CLI::App& app) {
   cmd->add_flag("--paper-rule", o.paper_rule,
                 "Label as the paper's method does, for comparison: a triangle with two of its "
                 "three vertices in a box is that box's, no support removal, no re-fusion");
+  AddOwnershipOptions(cmd, &o, &args->ownership);
   cmd->add_flag("--no-support-removal", args->no_support,
                 "Keep floor and wall pieces inside a box as part of the object");
   cmd->add_flag("--no-refine", args->no_refine,
@@ -52,13 +87,20 @@ void AddLabelCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->callback([args]() {
     LabelOptions options = args->options;
+    options.ownership = args->ownership == "box" ? LabelOptions::Ownership::kBox
+                                                 : LabelOptions::Ownership::kSurface;
     options.remove_support = !args->no_support && !options.paper_rule;
     options.refine = !args->no_refine && !options.paper_rule;
     if (!args->frames.empty()) options.frames = ParseFrameList(args->frames, "--frames");
     ValidateOptions(options, {{"every", "--every"},
                               {"min_fitness", "--min-fitness"},
                               {"depth_check_m", "--depth-check"},
-                              {"fine.voxel_size", "--fine-voxel"}});
+                              {"fine.voxel_size", "--fine-voxel"},
+                              {"reach.reach_min_m", "--reach"},
+                              {"reach.reach_fraction", "--reach-fraction"},
+                              {"reach.reach_max_m", "--reach-max"},
+                              {"reach.concave_weight", "--crease-weight"},
+                              {"reach.colour_weight", "--colour-weight"}});
     std::vector<fs::path> scenes;
     for (const std::string& path : args->paths)
       for (const fs::path& scene : ScenesIn(path)) scenes.push_back(scene);

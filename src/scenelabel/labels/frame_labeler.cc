@@ -69,6 +69,21 @@ PixelWindow ProjectedWindow(const OrientedBox& box, const PinholeCamera& camera,
   return win;
 }
 
+// `box` grown along its own axes until it holds `points`.
+OrientedBox EnclosingBox(const OrientedBox& box, const std::vector<Eigen::Vector3d>& points) {
+  const Eigen::Matrix3d box_from_world = box.rotation.toRotationMatrix().transpose();
+  Eigen::Vector3d lo = -box.dimensions / 2, hi = box.dimensions / 2;
+  for (const Eigen::Vector3d& p : points) {
+    const Eigen::Vector3d q = box_from_world * (p - box.center);
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  OrientedBox out = box;
+  out.center = box.center + box.rotation * ((lo + hi) / 2);
+  out.dimensions = hi - lo;
+  return out;
+}
+
 // Replaces overlapping windows by their common bounds until no two overlap.
 void MergeWindows(std::vector<PixelWindow>* windows) {
   auto overlap = [](const PixelWindow& a, const PixelWindow& b) {
@@ -160,6 +175,8 @@ struct FrameLabeler::Impl {
   std::vector<BoxTest> tests;
   std::vector<std::unique_ptr<Rasterizer>> parts;             // the triangles each box owns
   std::vector<std::vector<Eigen::Vector3d>> in_box_vertices;  // their vertices inside the box
+  std::vector<std::vector<Eigen::Vector3d>> part_vertices;    // all their vertices
+  std::vector<OrientedBox> regions;  // each box grown to hold its triangles (no clipping)
   std::vector<KeypointAnnotation> keypoints;
   std::vector<RectangleAnnotation> rectangles;
   // Per-thread scratch images, reused from frame to frame (no page faults on fresh buffers).
@@ -254,10 +271,14 @@ FrameLabeler::FrameLabeler(LabelMesh mesh, const Annotations& annotations)
   for (int k = 0; k < num_boxes; ++k) {
     const Mesh part = scene.SelectTriangles(keep[k]);
     m.parts.push_back(part.triangles.empty() ? nullptr : std::make_unique<Rasterizer>(part));
-    std::vector<Eigen::Vector3d> inside;
-    for (const Eigen::Vector3f& v : part.vertices)
+    std::vector<Eigen::Vector3d> inside, all;
+    for (const Eigen::Vector3f& v : part.vertices) {
+      all.push_back(v.cast<double>());
       if (m.tests[k].Contains(v.cast<double>())) inside.push_back(v.cast<double>());
+    }
     m.in_box_vertices.push_back(std::move(inside));
+    m.regions.push_back(EnclosingBox(m.boxes[k].box, all));
+    m.part_vertices.push_back(std::move(all));
   }
 }
 
@@ -277,7 +298,8 @@ std::vector<PixelWindow> FrameLabeler::Impl::LabelWindows(
   std::vector<PixelWindow> windows;
   box_window->resize(boxes.size());
   for (size_t k = 0; k < boxes.size(); ++k) {
-    const PixelWindow win = ProjectedWindow(boxes[k].box, view.camera, view.camera_from_world);
+    const PixelWindow win = ProjectedWindow(clip_to_box ? boxes[k].box : regions[k], view.camera,
+                                            view.camera_from_world);
     (*box_window)[k] = win;
     if (win.col1 > win.col0 && win.row1 > win.row0) windows.push_back(win);
   }
@@ -374,7 +396,7 @@ BoxLabel FrameLabeler::Impl::LabelBox(const View& view, int k, const Bounds& vis
     label.corners[c] =
         q.z() > 1e-6 ? view.camera.Project(q) : Eigen::Vector2d(std::nan(""), std::nan(""));
   }
-  for (const Eigen::Vector3d& v : in_box_vertices[k]) {
+  for (const Eigen::Vector3d& v : clip_to_box ? in_box_vertices[k] : part_vertices[k]) {
     const Eigen::Vector3d q = view.camera_from_world * v;
     const Eigen::Vector2d uv = q.z() > 1e-6 ? view.camera.Project(q) : Eigen::Vector2d(-1, -1);
     if (uv.x() < -0.5 || uv.y() < -0.5 || uv.x() >= w - 0.5 || uv.y() >= h - 0.5) {

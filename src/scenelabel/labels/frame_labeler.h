@@ -102,7 +102,8 @@ class FrameLabeler {
   const LabelMesh& label_mesh() const;
 
   // Whether a pixel of a box's triangle must also lie inside the box (default; triangles are cut
-  // at the box faces). Off for the paper's rule. Set before labelling.
+  // at the box faces). Off for the paper's rule and for surface ownership (object_geometry.h),
+  // whose labels may reach beyond the box. Set before labelling.
   void SetClipToBox(bool clip);
 
   // Tolerance of the keypoint visibility test: a keypoint is hidden when the rendered surface at

@@ -10,6 +10,7 @@
 #include <set>
 #include <unordered_map>
 
+#include "scenelabel/io/annotations.h"
 #include "scenelabel/io/image_io.h"
 #include "scenelabel/io/json_util.h"
 #include "scenelabel/io/label_files.h"
@@ -220,10 +221,25 @@ int MatchInFrame(const FrameStats& s, int g, int class_id, const std::map<int, I
   return p;
 }
 
+// The classes of the ground-truth instance values when the instance folder sits in a synth
+// ground_truth/ folder with its boxes.json (value k + 1 is box k): an object the labels miss
+// entirely then still counts in its own class. Empty when there is none.
+std::map<int, int> GroundTruthClasses(const fs::path& gt_instances) {
+  const GroundTruthLayout truth(gt_instances.parent_path());
+  std::map<int, int> classes;
+  if (gt_instances.filename() != truth.InstanceDir().filename() || !fs::exists(truth.Boxes()))
+    return classes;
+  const Annotations boxes = ReadAnnotations(truth.Boxes());
+  for (size_t k = 0; k < boxes.boxes.size(); ++k)
+    classes[static_cast<int>(k) + 1] = boxes.boxes[k].class_id;
+  return classes;
+}
+
 // Adds one frame's objects to the per-class and overall scores.
 void ScoreFrame(const FrameStats& s, const std::map<int, int>& sequence_match,
-                const std::map<int, Instance>& instances, const LabelEvalOptions& options,
-                std::map<int, Accumulator>* by_class, Accumulator* all) {
+                const std::map<int, Instance>& instances, const std::map<int, int>& gt_classes,
+                const LabelEvalOptions& options, std::map<int, Accumulator>* by_class,
+                Accumulator* all) {
   const bool labelme = !options.labelme.empty();
   std::set<int> used;
   for (const auto& [g, region] : s.gt) {
@@ -234,6 +250,8 @@ void ScoreFrame(const FrameStats& s, const std::map<int, int>& sequence_match,
       if (it != sequence_match.end()) p = it->second;
       const auto inst = instances.find(p);
       if (p >= 0 && inst != instances.end()) class_id = inst->second.class_id;
+      const auto truth = gt_classes.find(g);
+      if (truth != gt_classes.end()) class_id = truth->second;
     } else {
       class_id = s.gt_class.at(g);
       p = MatchInFrame(s, g, class_id, instances, &used);
@@ -302,13 +320,15 @@ LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& op
   const std::vector<FrameStats> stats = FrameOverlaps(labels, stems, options, class_by_name);
   const std::map<int, int> sequence_match =
       labelme ? std::map<int, int>() : MatchOverSequence(stats);
+  const std::map<int, int> gt_classes =
+      labelme ? std::map<int, int>() : GroundTruthClasses(options.gt_instances);
   std::map<int, Accumulator> by_class;
   Accumulator all;
   LabelEvalResult result;
   for (const FrameStats& s : stats) {
     if (labelme && s.gt.empty() && s.gt_class.empty()) continue;
     ++result.frames;
-    ScoreFrame(s, sequence_match, instances, options, &by_class, &all);
+    ScoreFrame(s, sequence_match, instances, gt_classes, options, &by_class, &all);
   }
   if (all.mask.empty())
     throw InputError(gt_dir.string(), "",

@@ -189,9 +189,14 @@ std::unique_ptr<FrameLabeler> BuildLabeler(const fs::path& scene, const LabelInp
     labeler->SetClipToBox(false);
     return labeler;
   }
-  LabelMesh label_mesh = PlainLabelMesh(scene_mesh, in.annotations);
+  const bool surface = options.ownership == LabelOptions::Ownership::kSurface;
+  LabelMesh label_mesh =
+      surface ? SurfaceLabelMesh(scene_mesh, in.annotations,
+                                 options.remove_support ? &options.support_surfaces : nullptr,
+                                 options.reach, &result->support_triangles)
+              : PlainLabelMesh(scene_mesh, in.annotations);
   scene_mesh = Mesh();
-  if (options.remove_support)
+  if (options.remove_support && !surface)
     result->support_triangles = RemoveSupport(&label_mesh, in.annotations, options.support);
   if (options.refine || options.depth_check_m > 0) {
     FrameLoadOptions load;
@@ -202,9 +207,11 @@ std::unique_ptr<FrameLabeler> BuildLabeler(const fs::path& scene, const LabelInp
   if (options.refine && !in.annotations.boxes.empty()) {
     result->refine =
         RefineObjects(**frames, in.poses, choice.pose_ok, in.annotations, options.fine,
-                      options.remove_support ? &options.support : nullptr, &label_mesh);
+                      options.remove_support ? &options.support : nullptr, surface, &label_mesh);
   }
-  return std::make_unique<FrameLabeler>(std::move(label_mesh), in.annotations);
+  auto labeler = std::make_unique<FrameLabeler>(std::move(label_mesh), in.annotations);
+  labeler->SetClipToBox(!surface);  // surface ownership may reach beyond the box
+  return labeler;
 }
 
 // Labels the chosen frames in parallel, one frame per task, into `out`.
@@ -245,37 +252,39 @@ nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const F
                            const FrameLabeler& labeler, const LabelOptions& options,
                            const LabelResult& result) {
   const PinholeCamera& camera = in.intrinsics.color;
-  return {{"version", 1},
-          {"frames",
-           {{"selected", result.frames_total},
-            {"labelled", result.frames_labelled},
-            {"dropped", result.frames_dropped},
-            {"dropped_frames", choice.dropped}}},
-          {"objects", result.objects},
-          {"geometry",
-           {{"paper_rule", options.paper_rule},
-            {"mesh",
-             options.mesh.empty() ? std::string("scene/integrated.ply") : options.mesh.string()},
-            {"support_removal", options.remove_support},
-            {"support_triangles_released", result.support_triangles},
-            {"refine", options.refine},
-            {"fine_voxel_size_m", options.fine.voxel_size},
-            {"boxes_refined", result.refine.boxes_refined},
-            {"coarse_triangles_replaced", result.refine.coarse_triangles_replaced},
-            {"fine_triangles", result.refine.fine_triangles}}},
-          {"depth_check_m", options.depth_check_m},
-          {"min_fitness", options.min_fitness},
-          {"annotations", PathInScene(in.annotations_path, scene)},
-          {"metadata", PathInScene(in.metadata_path, scene)},
-          {"triangles", labeler.label_mesh().mesh.triangles.size()},
-          {"image_size", {camera.width, camera.height}},
-          {"seconds",
-           {{"geometry", result.seconds_geometry},
-            {"labels", result.seconds_labels},
-            {"frames_per_second",
-             result.seconds_labels > 0 ? result.frames_labelled / result.seconds_labels : 0.0},
-            {"thread_seconds_label", result.seconds_label_frames},
-            {"thread_seconds_write", result.seconds_write_frames}}}};
+  return {
+      {"version", 1},
+      {"frames",
+       {{"selected", result.frames_total},
+        {"labelled", result.frames_labelled},
+        {"dropped", result.frames_dropped},
+        {"dropped_frames", choice.dropped}}},
+      {"objects", result.objects},
+      {"geometry",
+       {{"paper_rule", options.paper_rule},
+        {"ownership", options.ownership == LabelOptions::Ownership::kSurface ? "surface" : "box"},
+        {"mesh",
+         options.mesh.empty() ? std::string("scene/integrated.ply") : options.mesh.string()},
+        {"support_removal", options.remove_support},
+        {"support_triangles_released", result.support_triangles},
+        {"refine", options.refine},
+        {"fine_voxel_size_m", options.fine.voxel_size},
+        {"boxes_refined", result.refine.boxes_refined},
+        {"coarse_triangles_replaced", result.refine.coarse_triangles_replaced},
+        {"fine_triangles", result.refine.fine_triangles}}},
+      {"depth_check_m", options.depth_check_m},
+      {"min_fitness", options.min_fitness},
+      {"annotations", PathInScene(in.annotations_path, scene)},
+      {"metadata", PathInScene(in.metadata_path, scene)},
+      {"triangles", labeler.label_mesh().mesh.triangles.size()},
+      {"image_size", {camera.width, camera.height}},
+      {"seconds",
+       {{"geometry", result.seconds_geometry},
+        {"labels", result.seconds_labels},
+        {"frames_per_second",
+         result.seconds_labels > 0 ? result.frames_labelled / result.seconds_labels : 0.0},
+        {"thread_seconds_label", result.seconds_label_frames},
+        {"thread_seconds_write", result.seconds_write_frames}}}};
 }
 
 }  // namespace
@@ -288,6 +297,8 @@ void LabelOptions::Validate() const {
   if (paper_rule && depth_check_m > 0)
     throw OptionError("depth_check_m", "0 with the paper's rule (it has no depth check)");
   ValidateNested("support", [this] { support.Validate(); });
+  ValidateNested("support_surfaces", [this] { support_surfaces.Validate(); });
+  ValidateNested("reach", [this] { reach.Validate(); });
   ValidateNested("fine", [this] { fine.Validate(); });
 }
 

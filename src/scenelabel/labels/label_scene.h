@@ -21,13 +21,20 @@ struct LabelOptions {
   std::vector<int> frames;            // frame indices (frames.csv) to label; empty = all
   int every = 1;                      // then every n-th of them
   std::filesystem::path mesh;         // default <scene>/scene/integrated.ply
+  // Which triangles are which box's (object_geometry.h): kSurface, from the geometry
+  // (SurfaceLabelMesh: support surfaces, connectivity, creases and colour decide, the box is a
+  // hint); kBox, the smallest box a triangle meets, less the support planes in a shell around it.
+  enum class Ownership { kSurface, kBox };
+  Ownership ownership = Ownership::kSurface;
   bool remove_support = true;
   bool refine = true;  // re-fuse each box finer (needs the depth frames)
   // The paper's method, for comparison: a triangle is box k's when two of its three vertices are
   // inside it (the smallest box where boxes overlap), whole triangles drawn (not cut at the box
   // faces), no support removal, no re-fusion.
   bool paper_rule = false;
-  SupportOptions support;
+  SupportOptions support;                  // kBox's support planes
+  SupportSurfaceOptions support_surfaces;  // kSurface's
+  OwnershipOptions reach;                  // kSurface's
   RefineOptions fine;
   // Frames whose per-frame fitness in integrate_report.json is below this are dropped.
   double min_fitness = 0.5;

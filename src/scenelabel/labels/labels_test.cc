@@ -3,15 +3,18 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "scenelabel/io/image_io.h"
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/labels/label_files.h"
 #include "scenelabel/labels/label_scene.h"
+#include "scenelabel/labels/object_geometry.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
 #include "scenelabel/util/text.h"
+#include "testing/meshes.h"
 #include "testing/testing.h"
 
 namespace scenelabel {
@@ -306,6 +309,126 @@ TEST(LabelOptions, DefaultsPassAndNestedFieldsAreNamed) {
   EXPECT_EQ(rejected(o), "");
   o.depth_check_m = 0.05;  // the paper's method has no depth check
   EXPECT_EQ(rejected(o), "depth_check_m");
+  o = LabelOptions();
+  o.reach.reach_fraction = 2;
+  EXPECT_EQ(rejected(o), "reach.reach_fraction");
+  o = LabelOptions();
+  o.support_surfaces.min_outside_fraction = -1;
+  EXPECT_EQ(rejected(o), "support_surfaces.min_outside_fraction");
+}
+
+// Two blocks touching on a floor, as one welded surface (a fused mesh is one): A 40 x 30 x 40 cm,
+// B 30 x 20 x 30 cm against A's +x side.
+struct TouchingBlocks {
+  struct Block {
+    Eigen::Vector3f lo, hi;
+    bool Holds(float x, float z) const {
+      return x >= lo.x() && x <= hi.x() && z >= lo.z() && z <= hi.z();
+    }
+  };
+  Block a{{-0.40f, 0.0f, -0.20f}, {0.0f, 0.30f, 0.20f}};
+  Block b{{0.0f, 0.0f, -0.15f}, {0.30f, 0.20f, 0.15f}};
+
+  Mesh Surface() const {
+    return testing::HeightField(
+        [this](float x, float z) {
+          return a.Holds(x, z) ? a.hi.y() : b.Holds(x, z) ? b.hi.y() : 0;
+        },
+        [this](float x, float z) {
+          return a.Holds(x, z)   ? Eigen::Vector3f(0.7f, 0.3f, 0.2f)
+                 : b.Holds(x, z) ? Eigen::Vector3f(0.3f, 0.4f, 0.7f)
+                                 : Eigen::Vector3f(0.5f, 0.5f, 0.5f);
+        },
+        -0.8f, 0.7f, -0.6f, 0.6f, 0.004f);
+  }
+
+  // The analytic mask: per pixel, the nearest of the floor and the two solid blocks along the
+  // pixel centre's ray (1 = A, 2 = B, 0 = floor or nothing).
+  cv::Mat Mask(const PinholeCamera& camera, const Rigid3d& world_from_camera) const {
+    cv::Mat mask = cv::Mat::zeros(camera.height, camera.width, CV_16UC1);
+    const Eigen::Matrix3d r = world_from_camera.rotation.toRotationMatrix();
+    for (int row = 0; row < camera.height; ++row) {
+      for (int col = 0; col < camera.width; ++col) {
+        const Eigen::Vector3d o = world_from_camera.translation;
+        const Eigen::Vector3d d = r * camera.Unproject({double(col), double(row)}, 1.0);
+        double best = d.y() < 0 ? -o.y() / d.y() : 1e9;  // the floor y = 0
+        int label = 0;
+        for (int k = 0; k < 2; ++k) {
+          const Block& blk = k == 0 ? a : b;
+          double t0 = 0, t1 = 1e9;
+          for (int i = 0; i < 3; ++i) {
+            double u = (blk.lo[i] - o[i]) / d[i], v = (blk.hi[i] - o[i]) / d[i];
+            if (u > v) std::swap(u, v);
+            t0 = std::max(t0, u);
+            t1 = std::min(t1, v);
+          }
+          if (t0 <= t1 && t0 < best) {
+            best = t0;
+            label = k + 1;
+          }
+        }
+        mask.at<uint16_t>(row, col) = static_cast<uint16_t>(label);
+      }
+    }
+    return mask;
+  }
+};
+
+double MaskIou(const cv::Mat& a, const cv::Mat& b, int label) {
+  const cv::Mat in_a = a == label, in_b = b == label;
+  const double both = cv::countNonZero(in_a & in_b), either = cv::countNonZero(in_a | in_b);
+  return either > 0 ? both / either : 0.0;
+}
+
+int Components(const cv::Mat& mask, int label) {
+  cv::Mat components;
+  return cv::connectedComponents(mask == label, components, 8) - 1;
+}
+
+// World from a camera at `eye` looking at `target` (+y up).
+Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
+  const Eigen::Vector3d z = (target - eye).normalized();
+  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitY()).normalized();
+  Eigen::Matrix3d r;
+  r << x, z.cross(x), z;
+  return Rigid3d(Eigen::Quaterniond(r), eye);
+}
+
+// The golden overlap test of issue 11: two touching objects, each user box reaching over the
+// other and into the floor. Surface ownership gives each object its own whole surface (mask IoU
+// >= 0.95 against the analytic mask, one connected component each) from every side.
+TEST(SurfaceOwnership, TouchingObjectsInOverlappingBoxesGetTheirOwnSurfaces) {
+  const TouchingBlocks scene;
+  Annotations annotations;
+  annotations.boxes.push_back(Box(1, {-0.19, 0.15, 0.0}, {0.46, 0.33, 0.44}));  // 6 cm over B
+  annotations.boxes.push_back(Box(2, {0.13, 0.1, 0.0}, {0.40, 0.23, 0.33}));    // 7 cm over A
+  const SupportSurfaceOptions support;
+  FrameLabeler labeler(SurfaceLabelMesh(scene.Surface(), annotations, &support, {}), annotations);
+  labeler.SetClipToBox(false);
+  PinholeCamera camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.fx = camera.fy = 525;
+  camera.cx = 319.5;
+  camera.cy = 239.5;
+  for (const Eigen::Vector3d& eye :
+       {Eigen::Vector3d(0.2, 1.0, 1.3), Eigen::Vector3d(-1.2, 0.9, 0.5),
+        Eigen::Vector3d(1.3, 0.7, -0.4)}) {
+    const Rigid3d pose = LookAt(eye, {-0.05, 0.12, 0.0});
+    const cv::Mat truth = scene.Mask(camera, pose);
+    const cv::Mat labels = labeler.Label(camera, pose).instance;
+    for (int label : {1, 2}) {
+      EXPECT_GE(MaskIou(truth, labels, label), 0.95)
+          << "object " << label << " from " << eye.transpose();
+      EXPECT_EQ(Components(labels, label), 1) << "object " << label << " from " << eye.transpose();
+    }
+  }
+  // The smallest-box rule gives B the part of A inside B's box, and the floor to both.
+  FrameLabeler boxes(scene.Surface(), annotations);
+  const Rigid3d pose = LookAt({0.2, 1.0, 1.3}, {-0.05, 0.12, 0.0});
+  const cv::Mat truth = scene.Mask(camera, pose), labels = boxes.Label(camera, pose).instance;
+  EXPECT_LT(MaskIou(truth, labels, 1), 0.95);
+  EXPECT_LT(MaskIou(truth, labels, 2), 0.95);
 }
 
 }  // namespace

@@ -4,15 +4,19 @@
 #include <tbb/parallel_pipeline.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <numeric>
 #include <random>
+#include <unordered_map>
 
 #include "scenelabel/recon/mesh_clean.h"
 #include "scenelabel/recon/scene_frames.h"
 #include "scenelabel/recon/tsdf_volume.h"
+#include "scenelabel/segment/surface_graph.h"
 #include "scenelabel/util/error.h"
 
 namespace scenelabel {
@@ -25,12 +29,7 @@ Plane FitPlane(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d
   mean /= static_cast<double>(points.size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (const auto& p : points) cov += (p - mean) * (p - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  Plane plane;
-  plane.normal = eig.eigenvectors().col(0).normalized();
-  if (plane.normal.dot(reference) < 0) plane.normal = -plane.normal;
-  plane.offset = plane.normal.dot(mean);
-  return plane;
+  return PlaneFromMoments(mean, cov, reference);
 }
 
 bool OnPlane(const Plane& plane, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
@@ -59,6 +58,8 @@ void RefineOptions::Validate() const {
   if (!(min_weight >= 1)) throw OptionError("min_weight", "a number >= 1");
   if (!(simplify_error_m >= 0 && simplify_error_m <= 0.01))
     throw OptionError("simplify_error_m", "metres in 0..0.01");
+  if (!(owner_radius_m > 0 && owner_radius_m <= 0.2))
+    throw OptionError("owner_radius_m", "metres in (0, 0.2]");
   if (!(max_depth > 0 && max_depth <= 20)) throw OptionError("max_depth", "metres in (0, 20]");
   if (confidence_threshold < 0 || confidence_threshold > 2)
     throw OptionError("confidence_threshold", "0, 1 or 2");
@@ -165,28 +166,147 @@ size_t RemoveSupport(LabelMesh* mesh, const Annotations& annotations,
   return released;
 }
 
+LabelMesh SurfaceLabelMesh(const Mesh& scene, const Annotations& annotations,
+                           const SupportSurfaceOptions* support, const OwnershipOptions& reach,
+                           size_t* support_triangles) {
+  reach.Validate();
+  if (support) support->Validate();
+  const SurfaceGraph graph = BuildSurfaceGraph(scene);
+  std::vector<OrientedBox> boxes, reaches;
+  for (const BoxAnnotation& b : annotations.boxes) {
+    boxes.push_back(b.box);
+    reaches.push_back(BoxReach(b.box, reach));
+  }
+  std::vector<int32_t> surfaces(graph.size(), -1);
+  if (support) surfaces = FindSupportSurfaces(graph, reaches, *support).surface;
+  if (support_triangles) {
+    *support_triangles = 0;
+    for (int t = 0; t < graph.size(); ++t) {
+      if (surfaces[t] < 0) continue;
+      const Eigen::Vector3d c = graph.centroid[t].cast<double>();
+      *support_triangles += std::any_of(reaches.begin(), reaches.end(),
+                                        [&](const OrientedBox& r) { return r.Contains(c); });
+    }
+  }
+  LabelMesh out;
+  out.mesh = scene;
+  out.owner = OwnSurfaces(graph, surfaces, boxes, reach);
+  return out;
+}
+
 namespace {
 
-// One box's fine volume, bounded by its box grown by the margin, and that grown box's corners.
+// The owners of a coarse label mesh near a point: its triangles' centroids in a hash grid.
+class CoarseOwners {
+ public:
+  static constexpr int kNone = -2;
+
+  CoarseOwners(const LabelMesh& mesh, const std::vector<Eigen::AlignedBox3d>& regions,
+               double radius)
+      : radius_(radius) {
+    const Mesh& m = mesh.mesh;
+    for (size_t t = 0; t < m.triangles.size(); ++t) {
+      const Eigen::Vector3i& tri = m.triangles[t];
+      const Eigen::Vector3f c =
+          (m.vertices[tri.x()] + m.vertices[tri.y()] + m.vertices[tri.z()]) / 3.0f;
+      bool wanted = false;
+      for (const Eigen::AlignedBox3d& r : regions) wanted = wanted || r.contains(c.cast<double>());
+      if (!wanted) continue;
+      Eigen::Vector3f n = m.normals[tri.x()] + m.normals[tri.y()] + m.normals[tri.z()];
+      n = n.norm() > 0 ? n.normalized() : Eigen::Vector3f::Zero();
+      cells_[Key(c)].push_back({c, n, mesh.owner[t]});
+    }
+  }
+
+  // The owner of the nearest coarse triangle within the radius whose normal is within 60 degrees
+  // of `normal`; kNone when there is none.
+  int Owner(const Eigen::Vector3f& p, const Eigen::Vector3f& normal) const {
+    const Eigen::Vector3i cell = Cell(p);
+    float best = static_cast<float>(radius_ * radius_);
+    int owner = kNone;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = cells_.find(CellKey(cell + Eigen::Vector3i(dx, dy, dz)));
+          if (it == cells_.end()) continue;
+          for (const Entry& e : it->second) {
+            const float d2 = (e.centroid - p).squaredNorm();
+            if (d2 < best && e.normal.dot(normal) > 0.5f) {
+              best = d2;
+              owner = e.owner;
+            }
+          }
+        }
+    return owner;
+  }
+
+ private:
+  struct Entry {
+    Eigen::Vector3f centroid, normal;
+    int owner;
+  };
+  Eigen::Vector3i Cell(const Eigen::Vector3f& p) const {
+    return (p.cast<double>() / radius_).array().floor().cast<int>();
+  }
+  static uint64_t CellKey(const Eigen::Vector3i& c) {
+    return (uint64_t(uint32_t(c.x()) & 0x1FFFFF) << 42) |
+           (uint64_t(uint32_t(c.y()) & 0x1FFFFF) << 21) | uint64_t(uint32_t(c.z()) & 0x1FFFFF);
+  }
+  uint64_t Key(const Eigen::Vector3f& p) const { return CellKey(Cell(p)); }
+
+  double radius_;
+  std::unordered_map<uint64_t, std::vector<Entry>> cells_;
+};
+
+// One box's fine volume, bounded by its region, and that region's corners.
 struct BoxVolume {
   std::unique_ptr<TsdfVolume> volume;
   std::array<Eigen::Vector3d, 8> region;
 };
 
-std::vector<BoxVolume> BoxVolumes(const Annotations& annotations, const RefineOptions& options) {
+std::vector<BoxVolume> BoxVolumes(const std::vector<Eigen::AlignedBox3d>& regions,
+                                  const RefineOptions& options) {
   std::vector<BoxVolume> volumes;
-  for (const BoxAnnotation& b : annotations.boxes) {
-    TsdfOptions o;
-    o.voxel_size = options.voxel_size;
-    o.truncation_voxels = options.truncation_voxels;
-    o.max_depth = options.max_depth;
-    o.allocation_stride = 1;
-    o.bounds = b.box.WorldBounds(options.margin_m);
-    OrientedBox grown = b.box;
-    grown.dimensions += Eigen::Vector3d::Constant(2 * options.margin_m);
-    volumes.push_back({std::make_unique<TsdfVolume>(o), grown.Corners()});
+  for (const Eigen::AlignedBox3d& r : regions) {
+    BoxVolume bv;
+    if (!r.isEmpty()) {
+      TsdfOptions o;
+      o.voxel_size = options.voxel_size;
+      o.truncation_voxels = options.truncation_voxels;
+      o.max_depth = options.max_depth;
+      o.allocation_stride = 1;
+      o.bounds = r;
+      bv.volume = std::make_unique<TsdfVolume>(o);
+      for (int c = 0; c < 8; ++c)
+        bv.region[c] = r.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c));
+    }
+    volumes.push_back(std::move(bv));
   }
   return volumes;
+}
+
+// The region each box fuses: what it owns (surface ownership) or the box, grown by the margin.
+std::vector<Eigen::AlignedBox3d> FineRegions(const LabelMesh& mesh, const Annotations& annotations,
+                                             const RefineOptions& options, bool surface_owners) {
+  const size_t num_boxes = annotations.boxes.size();
+  std::vector<Eigen::AlignedBox3d> regions(num_boxes);
+  if (!surface_owners) {
+    for (size_t k = 0; k < num_boxes; ++k)
+      regions[k] = annotations.boxes[k].box.WorldBounds(options.margin_m);
+    return regions;
+  }
+  for (size_t t = 0; t < mesh.owner.size(); ++t) {
+    const int k = mesh.owner[t];
+    if (k < 0) continue;
+    for (int c = 0; c < 3; ++c)
+      regions[k].extend(mesh.mesh.vertices[mesh.mesh.triangles[t][c]].cast<double>());
+  }
+  for (Eigen::AlignedBox3d& r : regions) {
+    if (r.isEmpty()) continue;
+    r.min().array() -= options.margin_m;
+    r.max().array() += options.margin_m;
+  }
+  return regions;
 }
 
 // Whether a region may be seen by a camera at `world_from_camera`: some corner in front and the
@@ -233,26 +353,63 @@ void FuseBoxVolumes(const SceneFrames& frames, const std::vector<Rigid3d>& poses
       }) & tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, [&](const Item& item) {
         tbb::parallel_for(0, num_boxes, [&](int k) {
           BoxVolume& bv = (*volumes)[k];
-          if (!RegionInView(bv.region, depth_camera, poses[item.index])) return;
+          if (!bv.volume || !RegionInView(bv.region, depth_camera, poses[item.index])) return;
           bv.volume->Integrate(item.depth, depth_camera, cv::Mat(), PinholeCamera(),
                                poses[item.index]);
         });
       }));
 }
 
-// A box's fine mesh: the triangles of its volume that meet the box, less those on the support
-// planes (when `support` is given) found in the coarse `scene`, simplified when large.
-Mesh FineBoxMesh(const TsdfVolume& volume, const OrientedBox& box, const Mesh& scene,
-                 const RefineOptions& options, const SupportOptions* support) {
+// Fine triangles the coarse mesh has nothing near (keep 2: a thin part it missed, or a patch of
+// floor it had a hole in) stay only when they touch the box's owned fine surface (keep 1) through
+// the fine mesh; all kept triangles end up 1.
+void KeepUnownedOnlyBesideOwned(const Mesh& m, std::vector<char>* keep) {
+  std::vector<int> parent(m.vertices.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (size_t t = 0; t < keep->size(); ++t) {
+    if (!(*keep)[t]) continue;
+    const Eigen::Vector3i& tri = m.triangles[t];
+    parent[find(tri.y())] = find(tri.x());
+    parent[find(tri.z())] = find(tri.x());
+  }
+  std::vector<char> owned_root(m.vertices.size(), 0);
+  for (size_t t = 0; t < keep->size(); ++t)
+    if ((*keep)[t] == 1) owned_root[find(m.triangles[t].x())] = 1;
+  for (size_t t = 0; t < keep->size(); ++t)
+    if ((*keep)[t] == 2) (*keep)[t] = owned_root[find(m.triangles[t].x())];
+}
+
+// A box's fine mesh: the triangles of its volume that are box k's (see RefineObjects: by the
+// coarse owners when given, else those that meet the box less those on the support planes, when
+// `support` is given, found in the coarse `scene`), simplified when large.
+Mesh FineBoxMesh(const TsdfVolume& volume, int k, const OrientedBox& box, const Mesh& scene,
+                 const RefineOptions& options, const SupportOptions* support,
+                 const CoarseOwners* owners) {
   const Mesh m = volume.ExtractMesh(options.min_weight);
   std::vector<char> keep(m.triangles.size(), 0);
   for (size_t t = 0; t < m.triangles.size(); ++t) {
     const Eigen::Vector3i& tri = m.triangles[t];
-    keep[t] =
-        box.MeetsTriangle(m.vertices[tri.x()].cast<double>(), m.vertices[tri.y()].cast<double>(),
-                          m.vertices[tri.z()].cast<double>());
+    const Eigen::Vector3f& a = m.vertices[tri.x()];
+    const Eigen::Vector3f& b = m.vertices[tri.y()];
+    const Eigen::Vector3f& c = m.vertices[tri.z()];
+    if (!owners) {
+      keep[t] = box.MeetsTriangle(a.cast<double>(), b.cast<double>(), c.cast<double>());
+      continue;
+    }
+    const Eigen::Vector3f centroid = (a + b + c) / 3.0f;
+    Eigen::Vector3f n = m.normals[tri.x()] + m.normals[tri.y()] + m.normals[tri.z()];
+    n = n.norm() > 0 ? n.normalized() : Eigen::Vector3f::Zero();
+    const int owner = owners->Owner(centroid, n);
+    keep[t] = owner == k                                                              ? 1
+              : owner == CoarseOwners::kNone && box.Contains(centroid.cast<double>()) ? 2
+                                                                                      : 0;
   }
-  if (support) {
+  if (owners) KeepUnownedOnlyBesideOwned(m, &keep);
+  if (support && !owners) {
     const std::vector<Plane> planes = FindSupportPlanes(scene, box, *support);
     const std::vector<char> on = OnSupport(m, planes, keep, *support);
     for (size_t t = 0; t < keep.size(); ++t) keep[t] = keep[t] && !on[t];
@@ -298,7 +455,7 @@ void ReplaceCoarseTriangles(std::vector<Mesh>* fine, LabelMesh* mesh, RefineStat
 RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>& poses,
                           const std::vector<char>& use, const Annotations& annotations,
                           const RefineOptions& options, const SupportOptions* support,
-                          LabelMesh* mesh) {
+                          bool surface_owners, LabelMesh* mesh) {
   const auto start = std::chrono::steady_clock::now();
   options.Validate();
   if (support) support->Validate();
@@ -309,12 +466,18 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
   if (num_boxes == 0) return stats;
   if (!mesh->mesh.HasNormals()) mesh->mesh.ComputeVertexNormals();
 
-  std::vector<BoxVolume> volumes = BoxVolumes(annotations, options);
+  const std::vector<Eigen::AlignedBox3d> regions =
+      FineRegions(*mesh, annotations, options, surface_owners);
+  std::vector<BoxVolume> volumes = BoxVolumes(regions, options);
   FuseBoxVolumes(frames, poses, use, &volumes);
+  std::unique_ptr<CoarseOwners> owners;
+  if (surface_owners)
+    owners = std::make_unique<CoarseOwners>(*mesh, regions, options.owner_radius_m);
   std::vector<Mesh> fine(num_boxes);
   tbb::parallel_for(0, num_boxes, [&](int k) {
-    fine[k] =
-        FineBoxMesh(*volumes[k].volume, annotations.boxes[k].box, mesh->mesh, options, support);
+    if (!volumes[k].volume) return;
+    fine[k] = FineBoxMesh(*volumes[k].volume, k, annotations.boxes[k].box, mesh->mesh, options,
+                          support, owners.get());
     volumes[k].volume.reset();
   });
   ReplaceCoarseTriangles(&fine, mesh, &stats);

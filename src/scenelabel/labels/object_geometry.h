@@ -13,19 +13,16 @@
 #include <vector>
 
 #include "scenelabel/geometry/mesh.h"
+#include "scenelabel/geometry/plane.h"
 #include "scenelabel/geometry/rigid3d.h"
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/labels/frame_labeler.h"
+#include "scenelabel/segment/ownership.h"
+#include "scenelabel/segment/support_surfaces.h"
 
 namespace scenelabel {
 
 class SceneFrames;
-
-struct Plane {
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitY();  // unit
-  double offset = 0.0;                                // normal . p = offset on the plane
-  double Distance(const Eigen::Vector3d& p) const { return normal.dot(p) - offset; }
-};
 
 struct SupportOptions {
   double shell_m = 0.06;             // width of the shell searched for support planes
@@ -36,6 +33,15 @@ struct SupportOptions {
 
   void Validate() const;  // throws OptionError naming the field
 };
+
+// Ownership from the geometry (segment/ownership.h): the scene's support surfaces (when
+// `support` is given) and whatever lies beyond every box's reach are background; the rest goes
+// to the box whose surface reaches it cheapest. The default of `label`.
+// `support_triangles`, when given, is set to the number of support triangles within a box's
+// reach (what support removal took from the boxes).
+LabelMesh SurfaceLabelMesh(const Mesh& scene, const Annotations& annotations,
+                           const SupportSurfaceOptions* support, const OwnershipOptions& reach,
+                           size_t* support_triangles = nullptr);
 
 // Planes that carry at least min_shell_fraction of the scene vertices in the shell around `box`
 // (RANSAC, deterministic). `scene` must have normals.
@@ -50,7 +56,9 @@ size_t RemoveSupport(LabelMesh* mesh, const Annotations& annotations,
 struct RefineOptions {
   double voxel_size = 0.003;  // metres (3 mm scored best on synth: 2, 3, 4 mm measured)
   double truncation_voxels = 4.0;
-  double margin_m = 0.03;  // the region fused is the box grown by this
+  double margin_m = 0.03;  // the region fused is the box (or what it owns) grown by this
+  // A fine triangle takes the owner of the nearest coarse triangle within this distance.
+  double owner_radius_m = 0.02;
   float min_weight = 3.0f;
   // The fine mesh is decimated where that moves it by at most this (metres; 0 = keep it all).
   double simplify_error_m = 0.0003;
@@ -69,10 +77,17 @@ struct RefineStats {
 
 // Re-fuses each box's region from the scene's depth frames (poses world_from_camera, one per
 // frame; frames with use[i] false are skipped) and replaces the triangles that box owns with the
-// finer ones (with support removal applied to them when `support` is given).
+// finer ones.
+//
+// With `surface_owners` (the mesh came from SurfaceLabelMesh), the region is what the box owns,
+// grown by the margin, and a fine triangle is the box's when the nearest coarse surface with a
+// similar normal is (so no neighbour's surface and no support is fused again: every surface is
+// drawn once), or, where the coarse mesh has none (a thin part it missed), when it lies inside
+// the box. Without, the region is the box grown by the margin and a fine triangle is the box's
+// when it meets the box and is not on its support planes (when `support` is given).
 RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>& poses,
                           const std::vector<char>& use, const Annotations& annotations,
                           const RefineOptions& options, const SupportOptions* support,
-                          LabelMesh* mesh);
+                          bool surface_owners, LabelMesh* mesh);
 
 }  // namespace scenelabel

@@ -630,8 +630,8 @@ class StudioWindow {
     if (ImGui::Button("Delete")) status_ = Controller().DeleteSelected();
   }
 
-  // The labels `scenelabel label` would write for one frame (plain geometry with support
-  // removal; the command also re-fuses each box finer), drawn over the frame.
+  // The labels `scenelabel label` would write for one frame (surface ownership with support
+  // surfaces, as its default; the command also re-fuses each box finer), drawn over the frame.
   void PreviewPanel() {
     ImGui::SetNextWindowPos(ImVec2(float(camera_.width) - 500, 8), ImGuiCond_FirstUseEver);
     ImGui::Begin("frame preview", &view_.show_preview);
@@ -644,10 +644,11 @@ class StudioWindow {
         ImGui::SliderInt("frame", &preview_frame_, 0, static_cast<int>(records_.size()) - 1);
     const Annotations& a = document_->annotations();
     if (document_->generation() != preview_generation_) {
-      LabelMesh mesh = PlainLabelMesh(scene_mesh_, a);
-      RemoveSupport(&mesh, a);
+      const SupportSurfaceOptions support;
+      LabelMesh mesh = SurfaceLabelMesh(scene_mesh_, a, &support, OwnershipOptions());
       labeler_ = mesh.mesh.triangles.empty() ? nullptr
                                              : std::make_unique<FrameLabeler>(std::move(mesh), a);
+      if (labeler_) labeler_->SetClipToBox(false);
       preview_generation_ = document_->generation();
       changed = true;
     }

@@ -1,0 +1,56 @@
+// Which object each surface belongs to, decided by the geometry and the boxes together: every
+// triangle gets one owner, a box or the background.
+//
+// The boxes are hints. Triangles inside one box and no other box's reach (and not on a support
+// surface) seed that box; support surfaces and whatever lies beyond every box's reach seed the
+// background, which spreads onto other surfaces within a box's reach only at a higher cost.
+// Where boxes or their reaches overlap, nothing is seeded: the owners spread in from outside, and
+// the creases between objects decide. A box whose surface lies mostly in such overlaps (an object
+// inside another's box) seeds all of it where it is the smallest box. From the
+// seeds, owners spread over the surface graph (Dijkstra, all at once), where a step costs its
+// length, more where the surface folds inwards (the valley where an object meets its neighbour
+// or the floor) and where the colour changes. A triangle belongs to whoever reaches it cheapest.
+// So a surface in the overlap of two boxes goes to the object it continues smoothly from, a box
+// drawn a little small still gets its object's top, and each object's region is connected to its
+// seeds.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "scenelabel/geometry/oriented_box.h"
+#include "scenelabel/segment/surface_graph.h"
+
+namespace scenelabel {
+
+struct OwnershipOptions {
+  // How far beyond its box a box's surface may reach, per side: this fraction of the box's
+  // dimension along that axis, plus, across the horizontal axes, how far the ends of a box drawn
+  // turned by reach_yaw_deg about up (+y) move, clamped to [reach_min_m, reach_max_m].
+  double reach_fraction = 0.15;
+  double reach_yaw_deg = 10.0;
+  double reach_min_m = 0.02;
+  double reach_max_m = 0.08;
+  // A step's cost is its length times 1 + weight * (1 - cos(angle between the normals)) (the
+  // concave or the convex weight), + colour_weight * |RGB difference|.
+  double concave_weight = 50.0;
+  double convex_weight = 2.0;
+  double colour_weight = 3.0;
+  // A box is nested when less than this fraction of the surface inside it is its alone.
+  double nested_fraction = 0.25;
+  // The background's steps onto surfaces that are not support cost this many times more.
+  double background_factor = 3.0;
+
+  void Validate() const;  // throws OptionError naming the field
+};
+
+// Box k's reach: the box grown by its reach per side (same centre and rotation).
+OrientedBox BoxReach(const OrientedBox& box, const OwnershipOptions& options);
+
+// Owner per triangle: a box index, or -1 for the background. `support` holds per triangle a
+// support surface index or -1 (support_surfaces.h).
+std::vector<int32_t> OwnSurfaces(const SurfaceGraph& graph, const std::vector<int32_t>& support,
+                                 const std::vector<OrientedBox>& boxes,
+                                 const OwnershipOptions& options = {});
+
+}  // namespace scenelabel
