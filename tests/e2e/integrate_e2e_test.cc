@@ -152,6 +152,16 @@ TEST_F(IntegrateAccuracyE2E, RefinedPosesBeatOdometryAndMeshIsAccurate) {
   std::printf("mesh accuracy %.2f mm, completeness %.1f %%\n", 1000 * m.accuracy_mean_m,
               100 * m.completeness);
 
+  // eval mesh on the scene folder (the demo's step 5) prints the same accuracy.
+  const CliResult em = RunCli({"eval", "mesh", scene.string()});
+  ASSERT_EQ(em.exit_code, 0) << em.err;
+  double printed_mm = -1;
+  const size_t at = em.out.find("accuracy");
+  ASSERT_NE(at, std::string::npos) << em.out;
+  ASSERT_EQ(std::sscanf(em.out.c_str() + at, "accuracy %lf mm mean", &printed_mm), 1) << em.out;
+  EXPECT_NEAR(printed_mm, 1000 * m.accuracy_mean_m, 0.01);
+  EXPECT_NE(em.out.find("completeness"), std::string::npos) << em.out;
+
   // The report: keyframes, accepted loop closures, a score for every frame, times per stage.
   const nlohmann::json report = ReadJson(scene / "scene" / "integrate_report.json");
   EXPECT_EQ(report["poses"]["mode"], "refine");

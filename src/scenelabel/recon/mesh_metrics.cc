@@ -1,7 +1,5 @@
 #include "scenelabel/recon/mesh_metrics.h"
 
-#include <open3d/core/Tensor.h>
-#include <open3d/t/geometry/RaycastingScene.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -15,27 +13,15 @@ namespace scenelabel {
 
 namespace {
 
-// Open3D's RaycastingScene distance queries (ComputeDistance works on Debian 12; CastRays does
-// not, which is why ray casting elsewhere goes through Embree directly).
+// Distance from each point to the nearest triangle of `surface`, in parallel.
 std::vector<float> DistancesTo(const Mesh& surface, const std::vector<Eigen::Vector3f>& points) {
-  namespace core = open3d::core;
-  std::vector<float> v;
-  v.reserve(surface.vertices.size() * 3);
-  for (const auto& p : surface.vertices) v.insert(v.end(), {p.x(), p.y(), p.z()});
-  std::vector<uint32_t> t;
-  t.reserve(surface.triangles.size() * 3);
-  for (const auto& f : surface.triangles)
-    t.insert(t.end(), {uint32_t(f.x()), uint32_t(f.y()), uint32_t(f.z())});
-  open3d::t::geometry::RaycastingScene scene;
-  scene.AddTriangles(core::Tensor(v, {int64_t(surface.vertices.size()), 3}, core::Float32),
-                     core::Tensor(t, {int64_t(surface.triangles.size()), 3}, core::UInt32));
-  std::vector<float> q;
-  q.reserve(points.size() * 3);
-  for (const auto& p : points) q.insert(q.end(), {p.x(), p.y(), p.z()});
-  const core::Tensor d =
-      scene.ComputeDistance(core::Tensor(q, {int64_t(points.size()), 3}, core::Float32));
-  const float* data = d.Contiguous().GetDataPtr<float>();
-  return std::vector<float>(data, data + points.size());
+  RayCaster caster;
+  caster.AddMesh(surface);
+  caster.Commit();
+  std::vector<float> distances(points.size());
+  tbb::parallel_for(size_t{0}, points.size(),
+                    [&](size_t k) { distances[k] = caster.Distance(points[k]); });
+  return distances;
 }
 
 }  // namespace

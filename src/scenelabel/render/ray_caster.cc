@@ -4,13 +4,74 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "scenelabel/util/error.h"
 
 namespace scenelabel {
 
+namespace {
+
+// The triangle buffers of one mesh as Embree holds them.
+struct TriangleBuffers {
+  const float* vertices = nullptr;  // xyz per vertex
+  const unsigned* indices = nullptr;
+};
+
+// The point of triangle (a, b, c) closest to p, by the Voronoi region p falls in: a vertex, an
+// edge, or the face.
+Eigen::Vector3f ClosestPointOnTriangle(const Eigen::Vector3f& p, const Eigen::Vector3f& a,
+                                       const Eigen::Vector3f& b, const Eigen::Vector3f& c) {
+  const Eigen::Vector3f ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Eigen::Vector3f bp = p - b;
+  const float d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+  const Eigen::Vector3f cp = p - c;
+  const float d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
+  const float va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const float sum = va + vb + vc;
+  if (!(sum > 0)) return a;  // degenerate triangle
+  return a + ab * (vb / sum) + ac * (vc / sum);
+}
+
+struct DistanceQuery {
+  const std::vector<TriangleBuffers>* meshes = nullptr;
+  float best = std::numeric_limits<float>::infinity();
+};
+
+// Embree calls this for each triangle whose bounds meet the query sphere; shrinking the radius
+// prunes the rest of the traversal.
+bool VisitTriangle(RTCPointQueryFunctionArguments* args) {
+  auto* query = static_cast<DistanceQuery*>(args->userPtr);
+  const TriangleBuffers& mesh = (*query->meshes)[args->geomID];
+  const unsigned* f = mesh.indices + 3 * size_t{args->primID};
+  const auto vertex = [&](unsigned i) {
+    return Eigen::Vector3f(Eigen::Map<const Eigen::Vector3f>(mesh.vertices + 3 * size_t{i}));
+  };
+  const Eigen::Vector3f p(args->query->x, args->query->y, args->query->z);
+  const float d = (ClosestPointOnTriangle(p, vertex(f[0]), vertex(f[1]), vertex(f[2])) - p).norm();
+  if (d >= query->best) return false;
+  query->best = d;
+  args->query->radius = d;
+  return true;
+}
+
+}  // namespace
+
 struct RayCaster::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
+  std::vector<TriangleBuffers> buffers;
   int num_meshes = 0;
   bool committed = false;
 
@@ -45,6 +106,7 @@ int RayCaster::AddMesh(const Mesh& mesh) {
     for (int k = 0; k < 3; ++k) indices[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
   }
   rtcCommitGeometry(geometry);
+  impl_->buffers.push_back({vertices, indices});
   const unsigned id = rtcAttachGeometry(impl_->scene, geometry);
   rtcReleaseGeometry(geometry);
   SL_CHECK(static_cast<int>(id) == impl_->num_meshes);
@@ -85,6 +147,22 @@ RayHit RayCaster::Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f
     hit.v = rh.hit.v;
   }
   return hit;
+}
+
+float RayCaster::Distance(const Eigen::Vector3f& point, float max_distance) const {
+  SL_CHECK(impl_->committed);
+  RTCPointQuery query;
+  query.x = point.x();
+  query.y = point.y();
+  query.z = point.z();
+  query.time = 0;
+  query.radius = max_distance;
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  DistanceQuery state;
+  state.meshes = &impl_->buffers;
+  rtcPointQuery(impl_->scene, &query, &context, VisitTriangle, &state);
+  return state.best <= max_distance ? state.best : std::numeric_limits<float>::infinity();
 }
 
 void RayCaster::Render(const PinholeCamera& camera, const Rigid3d& world_from_camera,

@@ -1,5 +1,6 @@
-// Ray casting against triangle meshes with Embree 3 (Embree types stay in ray_caster.cc).
-// Open3D's RaycastingScene::CastRays returns no hits on Debian 12, so we call Embree directly.
+// Ray casting and nearest-surface queries against triangle meshes with Embree 3 (Embree types stay
+// in ray_caster.cc). Open3D's RaycastingScene::CastRays returns no hits on Debian 12 and its
+// ComputeDistance trips an Eigen alignment assertion, so we call Embree directly.
 #pragma once
 
 #include <Eigen/Core>
@@ -48,6 +49,11 @@ class RayCaster {
   // (t is then in units of its length). Thread-safe after Commit().
   RayHit Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction,
                    float t_near = 0.0f, float t_far = std::numeric_limits<float>::infinity()) const;
+
+  // Distance from `point` to the nearest surface of any mesh, or +infinity when none lies within
+  // `max_distance`. Thread-safe after Commit().
+  float Distance(const Eigen::Vector3f& point,
+                 float max_distance = std::numeric_limits<float>::infinity()) const;
 
   // One ray per pixel centre (pixel convention of pinhole_camera.h), in parallel over rows.
   void Render(const PinholeCamera& camera, const Rigid3d& world_from_camera, HitImage* out) const;

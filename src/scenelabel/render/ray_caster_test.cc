@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace scenelabel {
 namespace {
 
@@ -28,6 +30,20 @@ TEST(RayCaster, HitsNearestSurface) {
   EXPECT_FLOAT_EQ(hit.t, 3.0f);
   EXPECT_FALSE(caster.Intersect({0, 0, 0}, {0, 0, -1}).Valid());
   EXPECT_FALSE(caster.Intersect({5, 0, 0}, {0, 0, 1}).Valid());
+}
+
+TEST(RayCaster, DistanceFindsTheNearestFaceEdgeOrCorner) {
+  RayCaster caster;
+  caster.AddMesh(Square(3.0f));
+  caster.AddMesh(Square(2.0f, 0.5f));
+  caster.Commit();
+  EXPECT_NEAR(caster.Distance({0, 0, 0}), 2.0f, 1e-6);           // face of the nearer square
+  EXPECT_NEAR(caster.Distance({0.2f, 0.1f, 2.5f}), 0.5f, 1e-6);  // between the two: either face
+  EXPECT_NEAR(caster.Distance({0.8f, 0, 2.0f}), 0.3f, 1e-6);     // beyond the small one's edge
+  EXPECT_NEAR(caster.Distance({2.0f, 2.0f, 3.0f}), std::sqrt(2.0f), 1e-6);   // corner of the big
+  EXPECT_NEAR(caster.Distance({0.8f, 0.8f, 2.0f}), std::sqrt(0.18f), 1e-5);  // small one's corner
+  EXPECT_TRUE(std::isinf(caster.Distance({0, 0, 0}, 1.0f)));  // nothing within the radius
+  EXPECT_NEAR(caster.Distance({0, 0, 0}, 2.5f), 2.0f, 1e-6);
 }
 
 TEST(RayCaster, RenderGivesDepthAlongZAtPixelCentres) {
