@@ -5,6 +5,7 @@
 #include "scenelabel/geometry/mesh.h"
 #include "scenelabel/geometry/oriented_box.h"
 #include "scenelabel/geometry/pinhole_camera.h"
+#include "scenelabel/geometry/point_grid.h"
 #include "scenelabel/geometry/rigid3d.h"
 
 namespace scenelabel {
@@ -77,6 +78,29 @@ TEST(Mesh, AppendOffsetsIndicesAndNormalsPointOut) {
   EXPECT_EQ(a.triangles[1], Eigen::Vector3i(3, 4, 5));
   a.ComputeVertexNormals();
   EXPECT_LT((a.normals[4] - Eigen::Vector3f(0, 0, 1)).norm(), 1e-6);
+}
+
+TEST(PointGrid, NearVisitsEveryPointWithinOneCellAcrossNegativeCoordinates) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-0.5f, 0.5f);
+  std::vector<Eigen::Vector3f> points(2000);
+  PointGrid grid(0.05);
+  for (size_t i = 0; i < points.size(); ++i) {
+    points[i] = Eigen::Vector3f(u(rng), u(rng), u(rng));
+    grid.Add(points[i], static_cast<int>(i));
+  }
+  for (int q = 0; q < 50; ++q) {
+    const Eigen::Vector3f p(u(rng), u(rng), u(rng));
+    std::vector<char> visited(points.size(), 0);
+    grid.ForEachNear(p, [&](int i) { visited[i] = 1; });
+    for (size_t i = 0; i < points.size(); ++i) {
+      if ((points[i] - p).norm() <= 0.05f) EXPECT_TRUE(visited[i]) << i;
+      if ((points[i] - p).cwiseAbs().maxCoeff() > 0.1f) EXPECT_FALSE(visited[i]) << i;
+    }
+  }
+  size_t all = 0;
+  grid.ForEach([&](int) { ++all; });
+  EXPECT_EQ(all, points.size());
 }
 
 }  // namespace

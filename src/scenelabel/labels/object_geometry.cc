@@ -11,8 +11,8 @@
 #include <memory>
 #include <numeric>
 #include <random>
-#include <unordered_map>
 
+#include "scenelabel/geometry/point_grid.h"
 #include "scenelabel/recon/mesh_clean.h"
 #include "scenelabel/recon/scene_frames.h"
 #include "scenelabel/recon/tsdf_volume.h"
@@ -171,7 +171,16 @@ LabelMesh SurfaceLabelMesh(const Mesh& scene, const Annotations& annotations,
                            size_t* support_triangles) {
   reach.Validate();
   if (support) support->Validate();
-  const SurfaceGraph graph = BuildSurfaceGraph(scene);
+  return SurfaceLabelMesh(scene, BuildSurfaceGraph(scene), annotations, support, reach,
+                          support_triangles);
+}
+
+LabelMesh SurfaceLabelMesh(const Mesh& scene, const SurfaceGraph& graph,
+                           const Annotations& annotations, const SupportSurfaceOptions* support,
+                           const OwnershipOptions& reach, size_t* support_triangles) {
+  SL_CHECK(graph.size() == static_cast<int>(scene.triangles.size()));
+  reach.Validate();
+  if (support) support->Validate();
   std::vector<OrientedBox> boxes, reaches;
   for (const BoxAnnotation& b : annotations.boxes) {
     boxes.push_back(b.box);
@@ -196,14 +205,14 @@ LabelMesh SurfaceLabelMesh(const Mesh& scene, const Annotations& annotations,
 
 namespace {
 
-// The owners of a coarse label mesh near a point: its triangles' centroids in a hash grid.
+// The owners of a coarse label mesh near a point: its triangles' centroids in a point grid.
 class CoarseOwners {
  public:
   static constexpr int kNone = -2;
 
   CoarseOwners(const LabelMesh& mesh, const std::vector<Eigen::AlignedBox3d>& regions,
                double radius)
-      : radius_(radius) {
+      : radius_(radius), grid_(radius) {
     const Mesh& m = mesh.mesh;
     for (size_t t = 0; t < m.triangles.size(); ++t) {
       const Eigen::Vector3i& tri = m.triangles[t];
@@ -214,29 +223,24 @@ class CoarseOwners {
       if (!wanted) continue;
       Eigen::Vector3f n = m.normals[tri.x()] + m.normals[tri.y()] + m.normals[tri.z()];
       n = n.norm() > 0 ? n.normalized() : Eigen::Vector3f::Zero();
-      cells_[Key(c)].push_back({c, n, mesh.owner[t]});
+      grid_.Add(c, static_cast<int>(entries_.size()));
+      entries_.push_back({c, n, mesh.owner[t]});
     }
   }
 
   // The owner of the nearest coarse triangle within the radius whose normal is within 60 degrees
   // of `normal`; kNone when there is none.
   int Owner(const Eigen::Vector3f& p, const Eigen::Vector3f& normal) const {
-    const Eigen::Vector3i cell = Cell(p);
     float best = static_cast<float>(radius_ * radius_);
     int owner = kNone;
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const auto it = cells_.find(CellKey(cell + Eigen::Vector3i(dx, dy, dz)));
-          if (it == cells_.end()) continue;
-          for (const Entry& e : it->second) {
-            const float d2 = (e.centroid - p).squaredNorm();
-            if (d2 < best && e.normal.dot(normal) > 0.5f) {
-              best = d2;
-              owner = e.owner;
-            }
-          }
-        }
+    grid_.ForEachNear(p, [&](int i) {
+      const Entry& e = entries_[i];
+      const float d2 = (e.centroid - p).squaredNorm();
+      if (d2 < best && e.normal.dot(normal) > 0.5f) {
+        best = d2;
+        owner = e.owner;
+      }
+    });
     return owner;
   }
 
@@ -245,17 +249,9 @@ class CoarseOwners {
     Eigen::Vector3f centroid, normal;
     int owner;
   };
-  Eigen::Vector3i Cell(const Eigen::Vector3f& p) const {
-    return (p.cast<double>() / radius_).array().floor().cast<int>();
-  }
-  static uint64_t CellKey(const Eigen::Vector3i& c) {
-    return (uint64_t(uint32_t(c.x()) & 0x1FFFFF) << 42) |
-           (uint64_t(uint32_t(c.y()) & 0x1FFFFF) << 21) | uint64_t(uint32_t(c.z()) & 0x1FFFFF);
-  }
-  uint64_t Key(const Eigen::Vector3f& p) const { return CellKey(Cell(p)); }
-
   double radius_;
-  std::unordered_map<uint64_t, std::vector<Entry>> cells_;
+  PointGrid grid_;
+  std::vector<Entry> entries_;
 };
 
 // One box's fine volume, bounded by its region, and that region's corners.

@@ -19,6 +19,7 @@
 #include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/segment/ownership.h"
 #include "scenelabel/segment/support_surfaces.h"
+#include "scenelabel/segment/surface_graph.h"
 
 namespace scenelabel {
 
@@ -42,6 +43,11 @@ struct SupportOptions {
 LabelMesh SurfaceLabelMesh(const Mesh& scene, const Annotations& annotations,
                            const SupportSurfaceOptions* support, const OwnershipOptions& reach,
                            size_t* support_triangles = nullptr);
+// The same with the scene's triangle graph (BuildSurfaceGraph(scene)) built once by the caller:
+// the studio's preview reruns ownership on every edit of the boxes.
+LabelMesh SurfaceLabelMesh(const Mesh& scene, const SurfaceGraph& graph,
+                           const Annotations& annotations, const SupportSurfaceOptions* support,
+                           const OwnershipOptions& reach, size_t* support_triangles = nullptr);
 
 // Planes that carry at least min_shell_fraction of the scene vertices in the shell around `box`
 // (RANSAC, deterministic). `scene` must have normals.
@@ -64,6 +70,7 @@ struct RefineOptions {
   double simplify_error_m = 0.0003;
   double max_depth = 3.0;
   int confidence_threshold = 2;
+  bool filter_edges = true;  // drop depth pixels on depth discontinuities (scene_frames.h)
 
   void Validate() const;  // throws OptionError naming the field
 };

@@ -5,8 +5,8 @@
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <queue>
-#include <unordered_map>
 
+#include "scenelabel/geometry/point_grid.h"
 #include "scenelabel/render/ray_caster.h"
 #include "scenelabel/util/error.h"
 
@@ -107,7 +107,8 @@ class BoxFit {
         o_(o),
         cos_support_(std::cos(o.support_normal_deg * M_PI / 180.0)),
         gx_(up_.unitOrthogonal()),
-        gz_(gx_.cross(up_)) {
+        gz_(gx_.cross(up_)),
+        grid_(o.max_edge_m) {
     normals_ = mesh.normals;
     if (!mesh.HasNormals()) {  // per-vertex normals from the triangles when the mesh has none
       Mesh copy = mesh;
@@ -191,22 +192,11 @@ class BoxFit {
     return true;
   }
 
-  Eigen::Vector3i CellOf(const Eigen::Vector3f& p) const {
-    const double cell = o_.max_edge_m;
-    return Eigen::Vector3i(static_cast<int>(std::floor(p.x() / cell)),
-                           static_cast<int>(std::floor(p.y() / cell)),
-                           static_cast<int>(std::floor(p.z() / cell)));
-  }
-  static int64_t Key(const Eigen::Vector3i& c) {
-    return (static_cast<int64_t>(c.x() & 0x1fffff) << 42) |
-           (static_cast<int64_t>(c.y() & 0x1fffff) << 21) | static_cast<int64_t>(c.z() & 0x1fffff);
-  }
-
   // The vertices within radius_m, hashed in cells of max_edge_m.
   void BuildGrid() {
     for (size_t v = 0; v < mesh_.vertices.size(); ++v) {
       if (Horizontal(Point(static_cast<int>(v))) > o_.radius_m) continue;
-      grid_[Key(CellOf(mesh_.vertices[v]))].push_back(static_cast<int>(v));
+      grid_.Add(mesh_.vertices[v], static_cast<int>(v));
     }
   }
 
@@ -234,21 +224,11 @@ class BoxFit {
       const int v = queue_.back();
       queue_.pop_back();
       region_.push_back(v);
-      const Eigen::Vector3i c = CellOf(mesh_.vertices[v]);
-      for (int dx = -1; dx <= 1; ++dx) {
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dz = -1; dz <= 1; ++dz) {
-            const auto it = grid_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
-            if (it == grid_.end()) continue;
-            for (int n : it->second) {
-              if (taken_[n] || (mesh_.vertices[n] - mesh_.vertices[v]).squaredNorm() > max_d2)
-                continue;
-              taken_[n] = 1;
-              if (!IsSupportVertex(n)) queue_.push_back(n);
-            }
-          }
-        }
-      }
+      grid_.ForEachNear(mesh_.vertices[v], [&](int n) {
+        if (taken_[n] || (mesh_.vertices[n] - mesh_.vertices[v]).squaredNorm() > max_d2) return;
+        taken_[n] = 1;
+        if (!IsSupportVertex(n)) queue_.push_back(n);
+      });
     }
   }
 
@@ -261,17 +241,15 @@ class BoxFit {
     const cv::RotatedRect r = cv::minAreaRect(footprint);
     const double ca = std::cos(r.angle * M_PI / 180), sa = std::sin(r.angle * M_PI / 180);
     const double half_w = r.size.width / 2 + 0.02, half_h = r.size.height / 2 + 0.02;
-    for (const auto& [k, verts] : grid_) {
-      for (int n : verts) {
-        if (taken_[n] || IsSupportVertex(n)) continue;
-        const Eigen::Vector3d p = Point(n);
-        const double u = gx_.dot(p) - r.center.x, w = gz_.dot(p) - r.center.y;
-        if (std::abs(ca * u + sa * w) <= half_w && std::abs(-sa * u + ca * w) <= half_h) {
-          taken_[n] = 1;
-          queue_.push_back(n);
-        }
+    grid_.ForEach([&](int n) {
+      if (taken_[n] || IsSupportVertex(n)) return;
+      const Eigen::Vector3d p = Point(n);
+      const double u = gx_.dot(p) - r.center.x, w = gz_.dot(p) - r.center.y;
+      if (std::abs(ca * u + sa * w) <= half_w && std::abs(-sa * u + ca * w) <= half_h) {
+        taken_[n] = 1;
+        queue_.push_back(n);
       }
-    }
+    });
     return !queue_.empty();
   }
 
@@ -333,7 +311,7 @@ class BoxFit {
   const Eigen::Vector3d gx_, gz_;  // the ground plane's axes
   std::vector<Eigen::Vector3f> normals_;
   FitResult result_;
-  std::unordered_map<int64_t, std::vector<int>> grid_;
+  PointGrid grid_;
   std::vector<char> taken_;
   std::vector<int> region_, queue_;
 };

@@ -645,7 +645,10 @@ class StudioWindow {
     const Annotations& a = document_->annotations();
     if (document_->generation() != preview_generation_) {
       const SupportSurfaceOptions support;
-      LabelMesh mesh = SurfaceLabelMesh(scene_mesh_, a, &support, OwnershipOptions());
+      if (!preview_graph_)
+        preview_graph_ = std::make_unique<SurfaceGraph>(BuildSurfaceGraph(scene_mesh_));
+      LabelMesh mesh =
+          SurfaceLabelMesh(scene_mesh_, *preview_graph_, a, &support, OwnershipOptions());
       labeler_ = mesh.mesh.triangles.empty() ? nullptr
                                              : std::make_unique<FrameLabeler>(std::move(mesh), a);
       if (labeler_) labeler_->SetClipToBox(false);
@@ -821,6 +824,7 @@ class StudioWindow {
   long long preview_generation_ = -1;
   int preview_frame_ = 0;
   std::unique_ptr<FrameLabeler> labeler_;
+  std::unique_ptr<SurfaceGraph> preview_graph_;  // the scene mesh's, built on first preview
   std::optional<OrientedBox> pending_box_;
 };
 
