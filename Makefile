@@ -38,6 +38,7 @@ bench: build
 	@bash bench/run.sh $(SCENELABEL)
 	@bash bench/integrate.sh $(SCENELABEL)
 	@bash bench/label.sh $(SCENELABEL)
+	@bash bench/label_speed.sh $(SCENELABEL)
 	@bash bench/label_accuracy.sh $(SCENELABEL) all
 	@bash bench/studio.sh $(SCENELABEL)
 	@bash bench/batch.sh $(SCENELABEL)

@@ -13,6 +13,7 @@
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/recon/mesh_metrics.h"
+#include "scenelabel/recon/scene_frames.h"
 #include "scenelabel/recon/trajectory_metrics.h"
 #include "scenelabel/util/text.h"
 #include "testing/testing.h"
@@ -183,6 +184,25 @@ TEST_F(IntegrateAccuracyE2E, RefinedPosesBeatOdometryAndMeshIsAccurate) {
   ASSERT_EQ(e.exit_code, 0) << e.err;
   const nlohmann::json j = nlohmann::json::parse(e.out);
   EXPECT_NEAR(j["ate_rmse_m"].get<double>(), refined.ate_rmse_m, 1e-5);
+}
+
+TEST_F(IntegrateE2E, EdgeFilterAutoTrustsTheHighConfidenceMap) {
+  // synth marks the mixed pixels on occluding edges low-confidence, as ARKit does.
+  const fs::path scene = ImportTiny("edges");
+  const auto valid = [&](EdgeFilter filter, int confidence) {
+    FrameLoadOptions o;
+    o.edge_filter = filter;
+    o.confidence_threshold = confidence;
+    return cv::countNonZero(SceneFrames(scene, o).LoadDepth(5) > 0);
+  };
+  const int off = valid(EdgeFilter::kOff, 2), on = valid(EdgeFilter::kOn, 2);
+  EXPECT_LT(on, off);  // the scene has depth edges that survive the confidence map
+  EXPECT_EQ(valid(EdgeFilter::kAuto, 2), off);
+  // Below the high-confidence threshold, the flying pixels are back: auto filters them.
+  EXPECT_EQ(valid(EdgeFilter::kAuto, 1), valid(EdgeFilter::kOn, 1));
+  EXPECT_GT(valid(EdgeFilter::kOff, 1), valid(EdgeFilter::kAuto, 1));
+  EXPECT_EQ(ParseEdgeFilter("off"), EdgeFilter::kOff);
+  EXPECT_THROW(ParseEdgeFilter("sometimes"), OptionError);
 }
 
 TEST_F(IntegrateE2E, SkipMappingKeepsFramesCsvPoses) {

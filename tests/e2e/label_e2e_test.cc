@@ -463,6 +463,7 @@ TEST_F(LabelE2E, BadInputGivesOneLineAndKeepsTheLabels) {
   ExpectBadLabel(scene, "--reach-max", "expected", {"--reach", "0.05", "--reach-max", "0.03"});
   ExpectBadLabel(scene, "--crease-weight", "expected", {"--crease-weight", "nan"});
   ExpectBadLabel(scene, "--ownership", "", {"--ownership", "cage"});
+  ExpectBadLabel(scene, "--edge-filter", "", {"--edge-filter", "sometimes"});
   ExpectBadLabel(scene, (scene / "none.ply").string(), "expected a triangle mesh",
                  {"--mesh", (scene / "none.ply").string()});
 

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <string>
 
 #include "scenelabel/cli/commands.h"
 #include "scenelabel/util/error.h"
@@ -42,6 +43,15 @@ InputError AsFlagError(const OptionError& e, const FlagNames& flags) {
   for (const auto& [field, flag] : flags)
     if (field == e.field()) return InputError(flag, "", e.message());
   return InputError(e.field(), "", e.message());
+}
+
+void AddEdgeFilterOption(CLI::App* cmd, EdgeFilter* filter) {
+  cmd->add_option_function<std::string>(
+         "--edge-filter", [filter](const std::string& name) { *filter = ParseEdgeFilter(name); },
+         "Drop depth pixels on depth discontinuities (flying pixels): auto (where no "
+         "high-confidence map already cleared them), on, off")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->default_str(EdgeFilterName(*filter));
 }
 
 }  // namespace scenelabel::cli

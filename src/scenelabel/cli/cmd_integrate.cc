@@ -52,6 +52,7 @@ void AddIntegrateCommand(CLI::App& app) {
                   "Zero depth where confidence is below this (0, 1, 2), when the scene has "
                   "confidence maps")
       ->capture_default_str();
+  AddEdgeFilterOption(cmd, &o.frames.edge_filter);
   cmd->add_option("--min-weight", o.min_weight, "Mesh voxels observed at least this many times")
       ->capture_default_str();
   cmd->add_option("--min-component", o.min_component_triangles,

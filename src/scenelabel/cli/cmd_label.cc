@@ -74,6 +74,7 @@ void AddLabelCommand(CLI::App& app) {
   AddOwnershipOptions(cmd, &o, &args->ownership);
   cmd->add_flag("--no-support-removal", args->no_support,
                 "Keep floor and wall pieces inside a box as part of the object");
+  AddEdgeFilterOption(cmd, &o.fine.edge_filter);  // in the re-fusion
   cmd->add_flag("--no-refine", args->no_refine,
                 "Label with the scene mesh as fused, without re-fusing each box finer");
   cmd->add_option("--fine-voxel", o.fine.voxel_size, "Voxel size of the per-box re-fusion, metres")

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "scenelabel/recon/scene_frames.h"
 #include "scenelabel/util/error.h"
 
 namespace scenelabel::cli {
@@ -27,6 +28,9 @@ void AddAllCommands(CLI::App& app);
 
 // "0-99,150,200-210" -> frame indices; throws InputError naming `option` when malformed.
 std::vector<int> ParseFrameList(const std::string& text, const std::string& option);
+
+// --edge-filter auto|on|off (EdgeFilter, scene_frames.h), for the commands that fuse depth.
+void AddEdgeFilterOption(CLI::App* cmd, EdgeFilter* filter);
 
 // The command-line flag of each field of a core options struct, for one command.
 using FlagNames = std::vector<std::pair<std::string, std::string>>;  // (field, flag)

@@ -202,6 +202,7 @@ std::unique_ptr<FrameLabeler> BuildLabeler(const fs::path& scene, const LabelInp
     FrameLoadOptions load;
     load.confidence_threshold = options.fine.confidence_threshold;
     load.max_depth = options.fine.max_depth;
+    load.edge_filter = options.fine.edge_filter;
     *frames = std::make_unique<SceneFrames>(scene, load);
   }
   if (options.refine && !in.annotations.boxes.empty()) {

@@ -17,6 +17,7 @@
 #include "scenelabel/geometry/rigid3d.h"
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/labels/frame_labeler.h"
+#include "scenelabel/recon/scene_frames.h"
 #include "scenelabel/segment/ownership.h"
 #include "scenelabel/segment/support_surfaces.h"
 #include "scenelabel/segment/surface_graph.h"
@@ -70,7 +71,7 @@ struct RefineOptions {
   double simplify_error_m = 0.0003;
   double max_depth = 3.0;
   int confidence_threshold = 2;
-  bool filter_edges = true;  // drop depth pixels on depth discontinuities (scene_frames.h)
+  EdgeFilter edge_filter = EdgeFilter::kAuto;  // scene_frames.h
 
   void Validate() const;  // throws OptionError naming the field
 };

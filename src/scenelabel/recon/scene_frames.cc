@@ -36,6 +36,25 @@ void FilterDepthEdges(cv::Mat* depth_m, double relative) {
   }
 }
 
+EdgeFilter ParseEdgeFilter(const std::string& name) {
+  if (name == "auto") return EdgeFilter::kAuto;
+  if (name == "on") return EdgeFilter::kOn;
+  if (name == "off") return EdgeFilter::kOff;
+  throw OptionError("edge_filter", "auto, on or off");
+}
+
+const char* EdgeFilterName(EdgeFilter filter) {
+  switch (filter) {
+    case EdgeFilter::kOn:
+      return "on";
+    case EdgeFilter::kOff:
+      return "off";
+    case EdgeFilter::kAuto:
+      break;
+  }
+  return "auto";
+}
+
 void FrameLoadOptions::Validate() const {
   if (confidence_threshold < 0 || confidence_threshold > 2)
     throw OptionError("confidence_threshold", "0, 1 or 2");
@@ -104,11 +123,13 @@ cv::Mat SceneFrames::LoadDepth(int i) const {
   const cv::Mat raw = ReadDepthPng(path, depth_camera_.width, depth_camera_.height);
   cv::Mat depth;
   raw.convertTo(depth, CV_32FC1, 1.0 / intrinsics_.depth_scale);
+  bool confident = false;  // the sensor's high-confidence map cleared its unsure pixels
   if (has_confidence_) {
     const fs::path conf_path = layout_.ConfidencePath(stems_[i]);
     if (fs::exists(conf_path)) {
       const cv::Mat conf = ReadGrayPng(conf_path, depth.cols, depth.rows);
       depth.setTo(0.0f, conf < options_.confidence_threshold);
+      confident = options_.confidence_threshold >= 2;
     }
   }
   const float lo = static_cast<float>(options_.min_depth),
@@ -118,7 +139,9 @@ cv::Mat SceneFrames::LoadDepth(int i) const {
     for (int col = 0; col < depth.cols; ++col)
       if (!(d[col] >= lo && d[col] <= hi)) d[col] = 0.0f;
   }
-  if (options_.filter_edges) FilterDepthEdges(&depth);
+  if (options_.edge_filter == EdgeFilter::kOn ||
+      (options_.edge_filter == EdgeFilter::kAuto && !confident))
+    FilterDepthEdges(&depth);
   return depth;
 }
 
@@ -131,10 +154,18 @@ cv::Mat SceneFrames::LoadColor(int i, int reduction) const {
 RgbdFrame SceneFrames::ToWorking(const cv::Mat& depth_m, const cv::Mat& color_bgr) const {
   RgbdFrame frame;
   frame.camera = working_camera_;
-  if (depth_m.cols == working_camera_.width) {
-    frame.depth = depth_m;
+  // Registration drops depth edges even where fusion keeps them: an occluding edge is not a fixed
+  // point of the surface (it moves with the viewpoint), which biases the alignment. Filtering
+  // twice changes nothing, so depth LoadDepth filtered already comes through as it was.
+  cv::Mat depth = depth_m;
+  if (options_.edge_filter != EdgeFilter::kOff) {
+    depth = depth_m.clone();
+    FilterDepthEdges(&depth);
+  }
+  if (depth.cols == working_camera_.width) {
+    frame.depth = depth;
   } else {
-    cv::resize(depth_m, frame.depth, cv::Size(working_camera_.width, working_camera_.height), 0, 0,
+    cv::resize(depth, frame.depth, cv::Size(working_camera_.width, working_camera_.height), 0, 0,
                cv::INTER_NEAREST);
   }
   if (!color_bgr.empty()) {

@@ -15,11 +15,21 @@
 
 namespace scenelabel {
 
+// Whether depth pixels on depth discontinuities (flying pixels, mixing the two surfaces) are
+// dropped before fusion: kOn always (integrate's default: under pose error, background pixels
+// beside a thin object's silhouette carve it out of the scene mesh), kAuto where no
+// high-confidence map already did so (confidence/ applied at threshold 2 clears them, as ARKit
+// marks them low; label's re-fusion default, where the kept edge pixels are the object's
+// outline), kOff never. Registration drops them unless kOff (LoadWorking).
+enum class EdgeFilter { kAuto, kOn, kOff };
+EdgeFilter ParseEdgeFilter(const std::string& name);  // auto | on | off; throws OptionError
+const char* EdgeFilterName(EdgeFilter filter);
+
 struct FrameLoadOptions {
   int confidence_threshold = 2;  // zero depth where confidence < this (when confidence/ exists)
   double min_depth = 0.1;
   double max_depth = 3.0;
-  bool filter_edges = true;     // drop depth pixels on depth discontinuities (flying pixels)
+  EdgeFilter edge_filter = EdgeFilter::kOn;
   int max_working_width = 320;  // registration runs at depth size, halved until this wide
 
   void Validate() const;  // throws OptionError naming the field
@@ -47,11 +57,13 @@ class SceneFrames {
   // The largest reduction (1, 2, 4, 8) that keeps the colour at least `min_width` wide.
   int ColorReductionFor(int min_width) const;
 
-  // CV_32FC1 metres at the depth camera's size; thread-safe.
+  // CV_32FC1 metres at the depth camera's size, as fusion takes it (FrameLoadOptions::edge_filter);
+  // thread-safe.
   cv::Mat LoadDepth(int i) const;
   // CV_8UC3 BGR at 1/reduction of the colour size; empty for depth-only scenes.
   cv::Mat LoadColor(int i, int reduction) const;
-  // Depth (and grey for colour scenes) at the working size.
+  // Depth (and grey for colour scenes) at the working size, for registration: depth edges are
+  // dropped there unless the edge filter is off.
   RgbdFrame LoadWorking(int i, bool with_gray) const;
   RgbdFrame ToWorking(const cv::Mat& depth_m, const cv::Mat& color_bgr) const;
 
