@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # `make bench`, part 4: the studio. One-click fit accuracy (3D IoU per object shape) on integrated
-# synthetic scenes; frame time on a ~1M-triangle mesh and load time of a ~2M-triangle mesh under
+# synthetic scenes and on the clutter benchmark's test seeds; frame time on a ~1M-triangle mesh and load time of a ~2M-triangle mesh under
 # Xvfb (Mesa llvmpipe). Uses the scenes of bench/label.sh. Writes bench-out/studio.md.
 set -euo pipefail
 BIN=$(realpath "${1:-build/bin/scenelabel}")
@@ -18,6 +18,15 @@ for seed in 21 5; do
   SCENES+=("$OUT/dataset-studio-$seed/capture-studio-$seed")
 done
 FIT_TABLE=$("$FIT" "${SCENES[@]}")
+# The clutter benchmark's test seeds (bench/label_accuracy.sh), on their true-pose scenes (the
+# frame the true boxes are in): one fit per object from a capture camera that sees its middle.
+CLUTTER=()
+for seed in 2000 2001 2002 2003 2004 2005 2006 2007; do
+  s="$OUT/clutter/s$seed/true/capture"
+  [ -f "$s/scene/integrated.ply" ] && CLUTTER+=("$s")
+done
+CLUTTER_TABLE="(run bench/label_accuracy.sh test first)"
+[ ${#CLUTTER[@]} -gt 0 ] && CLUTTER_TABLE=$("$FIT" "${CLUTTER[@]}" 2>/dev/null)
 
 # Frame time: the ~1M-triangle mesh of the label benchmark, 200 frames without vsync.
 FRAMES=$(xvfb-run -a -s "-screen 0 1280x800x24" "$BIN" studio "$LABEL_DS/fine-mesh/capture-integrate-1000" --report-frames 200 2>&1 | grep "ms per frame")
@@ -34,13 +43,18 @@ cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
 {
   echo "### Studio benchmark ($(date -u +%Y-%m-%d), $(nproc) cores, $cpu)"
   echo
-  echo "One-click fit (\`FitBoxAtHit\`, what Shift+click does): per object, one click from a camera position of"
-  echo "the capture that sees the object, aimed at its upper middle; 3D IoU of the fitted box against the true"
+  echo "One-click fit: per object, one click from a camera position of"
+  echo "the capture that sees the object, aimed at its middle (or the nearest point of the box a camera sees on it); 3D IoU of the fitted box against the true"
   echo "box. Scenes: synth seed 11 (1000 frames), 21 and 5 (200 frames), integrated with default options."
   echo
   echo "$FIT_TABLE"
   echo
   echo "Target: >= 0.7 for boxy and rounded objects."
+  echo
+  echo "Clutter benchmark, test seeds 2000-2007 (true poses), aimed at the middle of each true box (or the nearest"
+  echo "point of the box a camera sees on the object): target mean >= 0.75, every category >= 0.6."
+  echo
+  echo "$CLUTTER_TABLE"
   echo
   echo "Under Xvfb (${GL:-Mesa llvmpipe}), 1280x800 window:"
   echo

@@ -1,8 +1,12 @@
-// Benchmark of the studio's one-click fit: for each object of integrated synthetic scenes, one
-// click (a ray from a camera position of the capture that sees the object, aimed at its upper
-// middle), FitBoxAtHit, and the 3D IoU of the fitted box against the true box. Prints a
-// Markdown table per object class. Usage: studio_fit <scene>...
+// Benchmark of the one-click fit: for each object of integrated synthetic scenes, one click (a ray
+// from a camera position of the capture that sees the object, aimed at the middle of its true
+// box, or its upper middle with --upper), and the 3D IoU of the fitted box against the true box,
+// for three fits: the region growing of FitBoxAtHit, the scene segment at the default level
+// (FitSegment) and the segment with the class's size from metadata.json as a prior. Prints a
+// Markdown table per object class. Usage: studio_fit [--upper] <scene>...
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <string>
 #include <vector>
@@ -11,52 +15,142 @@
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/scene_layout.h"
+#include "scenelabel/segment/segment_fit.h"
 #include "scenelabel/studio/box_tools.h"
 
 using namespace scenelabel;
 namespace fs = std::filesystem;
 
-int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: studio_fit <integrated synth scene>...\n");
-    return 2;
-  }
-  std::map<std::string, std::vector<double>> by_class;
-  for (int s = 1; s < argc; ++s) {
-    const fs::path scene = argv[s];
-    const SceneLayout layout(scene);
-    const ScenePicker picker(ReadMesh(layout.IntegratedMesh()));
-    const Annotations truth = ReadAnnotations(layout.GroundTruth().Boxes());
-    const DatasetMetadata metadata = ReadMetadata(layout.FindMetadata());
-    const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
-    for (size_t k = 0; k < truth.boxes.size(); ++k) {
-      const OrientedBox& t = truth.boxes[k].box;
-      const Eigen::Vector3d aim =
-          t.center + t.rotation * Eigen::Vector3d(0, 0.25 * t.dimensions.y(), 0);
-      // The capture's camera that sees the aim point first (nothing else in between).
-      double iou = 0;
-      for (size_t i = 0; i < poses.size(); i += 5) {
+namespace {
+
+struct Scores {
+  std::vector<double> click, segment, prior;
+};
+
+double Mean(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v) sum += x;
+  return v.empty() ? 0.0 : sum / v.size();
+}
+
+// Offsets in box-size units over a 9^3 grid of the box, nearest the middle first.
+std::vector<Eigen::Vector3d> AimOffsets() {
+  std::vector<Eigen::Vector3d> out;
+  for (int i = -4; i <= 4; ++i)
+    for (int j = -4; j <= 4; ++j)
+      for (int k = -4; k <= 4; ++k) out.emplace_back(i / 9.0, j / 9.0, k / 9.0);
+  std::stable_sort(out.begin(), out.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return a.squaredNorm() < b.squaredNorm();
+  });
+  return out;
+}
+
+// Whether p lies in another object's true box that is smaller than this one's (an object standing
+// in this one's box, like a bottle between a scooter's wheels): a click there is on that object.
+bool OnAnotherObject(const Annotations& truth, const BoxAnnotation& object,
+                     const Eigen::Vector3d& p) {
+  for (const BoxAnnotation& other : truth.boxes)
+    if (&other != &object && other.box.Volume() < object.box.Volume() && other.box.Contains(p))
+      return true;
+  return false;
+}
+
+void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* by_class) {
+  const SceneLayout layout(scene);
+  const Mesh mesh = ReadMesh(layout.IntegratedMesh());
+  const SurfaceGraph graph = BuildSurfaceGraph(mesh);
+  const SceneSegments segments = SegmentScene(graph);
+  const ScenePicker picker(mesh);
+  const Annotations truth = ReadAnnotations(layout.GroundTruth().Boxes());
+  const DatasetMetadata metadata = ReadMetadata(layout.FindMetadata());
+  const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  for (const BoxAnnotation& object : truth.boxes) {
+    const OrientedBox& t = object.box;
+    const Eigen::Vector3d aim =
+        t.center + t.rotation * Eigen::Vector3d(0, upper ? 0.25 * t.dimensions.y() : 0.0, 0);
+    const ClassInfo* c = metadata.Find(object.class_id);
+    const Eigen::Vector3d prior = c ? c->size : Eigen::Vector3d::Zero();
+    // The capture's camera that sees the aim point first (nothing else in between); where none
+    // does (the middle of a scooter's box is air), the nearest point of a grid over the box that
+    // one does: the user clicks on the object, near its middle.
+    double click = 0, segment = 0, with_prior = 0;
+    std::optional<SurfaceHit> hit;
+    for (const Eigen::Vector3d& offset : AimOffsets()) {
+      const Eigen::Vector3d point = aim + t.rotation * offset.cwiseProduct(t.dimensions);
+      for (size_t i = 0; i < poses.size() && !hit; i += 5) {
         ViewRay ray;
         ray.origin = poses[i].translation;
-        ray.direction = (aim - ray.origin).normalized();
-        const auto hit = picker.Pick(ray);
-        if (!hit || !t.Contains(hit->point, 0.01)) continue;
-        const auto fit = FitBoxAtHit(picker, *hit, Eigen::Vector3d::UnitY());
-        iou = fit ? BoxIou3d(fit->box, t) : 0.0;
-        break;
+        ray.direction = (point - ray.origin).normalized();
+        hit = picker.Pick(ray);
+        if (hit && (!t.Contains(hit->point, 0.01) || OnAnotherObject(truth, object, hit->point)))
+          hit.reset();
       }
-      const ClassInfo* c = metadata.Find(truth.boxes[k].class_id);
-      by_class[c ? c->name : std::to_string(truth.boxes[k].class_id)].push_back(iou);
+      if (hit) break;
     }
-  }
-  std::printf("| object class | objects | mean 3D IoU | min |\n|---|---|---|---|\n");
-  for (const auto& [name, v] : by_class) {
-    double sum = 0, lo = 1;
-    for (double x : v) {
-      sum += x;
-      lo = std::min(lo, x);
+    if (hit) {
+      const auto fit = FitBoxAtHit(picker, *hit, up);
+      click = fit ? BoxIou3d(fit->box, t) : 0.0;
+      SegmentFitOptions fo;
+      if (const char* e = std::getenv("FIT_LEVEL")) fo.level = std::atof(e);
+      if (const char* e = std::getenv("FIT_MAX_LEVEL")) fo.max_level = std::atof(e);
+      if (const char* e = std::getenv("FIT_LEVEL_WEIGHT")) fo.level_weight = std::atof(e);
+      if (const char* e = std::getenv("FIT_UNSEEN_FILL")) fo.unseen_fill = std::atof(e);
+      if (const char* e = std::getenv("FIT_UNSEEN_BIAS")) fo.unseen_min_bias = std::atof(e);
+      if (const char* e = std::getenv("FIT_UNSEEN_RATIO")) fo.unseen_max_ratio = std::atof(e);
+      if (const char* e = std::getenv("FIT_UNSEEN_TOP")) fo.unseen_max_top_cover = std::atof(e);
+      const auto seg = FitSegment(graph, segments, hit->triangle, up, nullptr, fo);
+      segment = seg ? BoxIou3d(seg->box, t) : 0.0;
+      const auto pri = FitSegment(graph, segments, hit->triangle, up, c ? &prior : nullptr, fo);
+      with_prior = pri ? BoxIou3d(pri->box, t) : 0.0;
+      if (std::getenv("STUDIO_FIT_DEBUG") && pri) {
+        const Eigen::Vector3d d = pri->box.dimensions, e = t.dimensions;
+        std::fprintf(stderr,
+                     "  true %.3f %.3f %.3f at %.2f %.2f %.2f, fit %.3f %.3f %.3f at %.2f %.2f "
+                     "%.2f, level %.2f\n",
+                     e.x(), e.y(), e.z(), t.center.x(), t.center.y(), t.center.z(), d.x(), d.y(),
+                     d.z(), pri->box.center.x(), pri->box.center.y(), pri->box.center.z(),
+                     segments.nodes[pri->node].level);
+      }
     }
-    std::printf("| %s | %zu | %.3f | %.3f |\n", name.c_str(), v.size(), sum / v.size(), lo);
+    Scores& s = (*by_class)[c ? c->name : std::to_string(object.class_id)];
+    s.click.push_back(click);
+    s.segment.push_back(segment);
+    s.prior.push_back(with_prior);
+    std::fprintf(stderr, "%s %s: %.3f %.3f %.3f\n", scene.filename().c_str(),
+                 c ? c->name.c_str() : "?", click, segment, with_prior);
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool upper = false;
+  std::vector<fs::path> scenes;
+  for (int a = 1; a < argc; ++a) {
+    if (std::string(argv[a]) == "--upper")
+      upper = true;
+    else
+      scenes.emplace_back(argv[a]);
+  }
+  if (scenes.empty()) {
+    std::fprintf(stderr, "usage: studio_fit [--upper] <integrated synth scene>...\n");
+    return 2;
+  }
+  std::map<std::string, Scores> by_class;
+  for (const fs::path& scene : scenes) FitScene(scene, upper, &by_class);
+  std::printf(
+      "| object class | objects | region growing | segment | segment + class size |\n"
+      "|---|---|---|---|---|\n");
+  Scores all;
+  for (const auto& [name, s] : by_class) {
+    std::printf("| %s | %zu | %.3f | %.3f | %.3f |\n", name.c_str(), s.click.size(), Mean(s.click),
+                Mean(s.segment), Mean(s.prior));
+    all.click.insert(all.click.end(), s.click.begin(), s.click.end());
+    all.segment.insert(all.segment.end(), s.segment.begin(), s.segment.end());
+    all.prior.insert(all.prior.end(), s.prior.begin(), s.prior.end());
+  }
+  std::printf("| **all** | %zu | %.3f | %.3f | %.3f |\n", all.click.size(), Mean(all.click),
+              Mean(all.segment), Mean(all.prior));
   return 0;
 }

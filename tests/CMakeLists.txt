@@ -14,6 +14,7 @@ scenelabel_test(integrate_e2e_test SOURCES e2e/integrate_e2e_test.cc
 scenelabel_test(real_recon_e2e_test SOURCES e2e/real_recon_e2e_test.cc DEPS scenelabel_recon)
 scenelabel_test(label_e2e_test SOURCES e2e/label_e2e_test.cc DEPS scenelabel_io opencv_imgcodecs opencv_imgproc)
 scenelabel_test(studio_e2e_test SOURCES e2e/studio_e2e_test.cc DEPS scenelabel_io opencv_imgcodecs)
+scenelabel_test(fit_e2e_test SOURCES e2e/fit_e2e_test.cc DEPS scenelabel_studio)
 
 add_subdirectory(fuzz)
 scenelabel_test(fuzz_regression_test SOURCES fuzz/fuzz_regression_test.cc DEPS scenelabel_fuzz_parsers)

@@ -35,6 +35,7 @@ void AddAllCommands(CLI::App& app) {
   AddExportCommand(app);
   AddPreviewCommand(app);
   AddStudioCommand(app);
+  AddFitCommand(app);
   AddEvalCommand(app);
   AddBatchCommand(app);
 }

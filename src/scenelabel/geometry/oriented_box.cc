@@ -49,4 +49,16 @@ Eigen::AlignedBox3d OrientedBox::WorldBounds(double margin) const {
   return Eigen::AlignedBox3d(center - extent, center + extent);
 }
 
+Eigen::Quaterniond UprightRotation(const Eigen::Vector3d& up, const Eigen::Vector3d& x_hint) {
+  const Eigen::Vector3d y = up.normalized();
+  Eigen::Vector3d x = x_hint - x_hint.dot(y) * y;
+  if (x.norm() < 1e-9) x = y.unitOrthogonal();
+  x.normalize();
+  Eigen::Matrix3d r;
+  r.col(0) = x;
+  r.col(1) = y;
+  r.col(2) = x.cross(y);
+  return Eigen::Quaterniond(r).normalized();
+}
+
 }  // namespace scenelabel

@@ -29,4 +29,8 @@ struct OrientedBox {
   double Volume() const { return dimensions.prod(); }
 };
 
+// A right-handed rotation whose y axis is `up` and whose x axis is x_hint made horizontal (any
+// horizontal direction when x_hint is vertical): the rotation of an upright box.
+Eigen::Quaterniond UprightRotation(const Eigen::Vector3d& up, const Eigen::Vector3d& x_hint);
+
 }  // namespace scenelabel

@@ -1,9 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <numeric>
 
 #include "scenelabel/segment/ownership.h"
+#include "scenelabel/segment/scene_segments.h"
+#include "scenelabel/segment/segment_fit.h"
 #include "scenelabel/segment/support_surfaces.h"
 #include "scenelabel/segment/surface_graph.h"
 #include "scenelabel/util/error.h"
@@ -203,6 +206,143 @@ TEST(OwnershipOptions, BadFieldsAreNamed) {
   SupportSurfaceOptions s;
   s.loose_inlier_m = 0.001;
   EXPECT_THROW(s.Validate(), OptionError);
+}
+
+// A triangle of block A's top, near its middle.
+int TriangleOnTopOfA(const SurfaceGraph& g) {
+  for (int t = 0; t < g.size(); ++t)
+    if (g.centroid[t].y() > 0.299f && std::abs(g.centroid[t].x() + 0.15f) < 0.01f &&
+        std::abs(g.centroid[t].z()) < 0.01f)
+      return t;
+  return -1;
+}
+
+TEST(SceneSegments, WithoutBoxesTheFloorIsSupportAndEachBlockIsASegment) {
+  const Mesh mesh = TwoTouchingBlocks();
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const SceneSegments s = SegmentScene(g);
+  ASSERT_FALSE(s.planes.empty());
+  EXPECT_NEAR(std::abs(s.planes[0].normal.y()), 1.0, 1e-3);
+  for (size_t n = 0; n < s.nodes.size(); ++n) {  // levels never fall going up
+    const SegmentNode& node = s.nodes[n];
+    if (node.parent >= 0) EXPECT_GE(s.nodes[node.parent].level, node.level) << n;
+  }
+  const int top = TriangleOnTopOfA(g);
+  ASSERT_GE(top, 0);
+  const int node = s.NodeAt(top, SegmentFitOptions().level);
+  ASSERT_GE(node, 0);
+  // Of B, only the strip along the crease (its vertex normals lean into A's wall) may join A.
+  int of_a = 0, of_b = 0, of_floor = 0, on_a = 0;
+  for (int t : s.Triangles(node)) {
+    const int owner = TrueOwner(mesh, t);
+    of_a += owner == 0;
+    of_b += owner == 1 && g.centroid[t].x() > 0.02f;
+    of_floor += owner == -1;
+  }
+  for (int t = 0; t < g.size(); ++t) on_a += TrueOwner(mesh, t) == 0;
+  EXPECT_EQ(of_b, 0);
+  EXPECT_LT(of_floor, on_a / 20);   // the floor's triangles at the foot of A's walls
+  EXPECT_GT(of_a, on_a * 9 / 10);   // A's top and walls are one segment
+  EXPECT_EQ(s.NodeAt(0, 1e9), -1);  // a floor corner: support, in no segment
+  // Higher up, A and B merge: the hierarchy's root holds both.
+  const std::vector<int> chain = s.Ancestors(top);
+  int both = 0;
+  for (int t : s.Triangles(chain.back())) both += TrueOwner(mesh, t) == 1;
+  EXPECT_GT(both, 0);
+}
+
+TEST(SegmentFit, AClickOnABlockFitsItsBoxWithOrWithoutAPrior) {
+  const Mesh mesh = TwoTouchingBlocks();
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const SceneSegments s = SegmentScene(g);
+  const int top = TriangleOnTopOfA(g);
+  const Eigen::Vector3d size(kA.x1 - kA.x0, kA.height, kA.z1 - kA.z0);
+  const Eigen::Vector3d centre((kA.x0 + kA.x1) / 2, kA.height / 2, 0);
+  const Eigen::Vector3d prior(0.25, 0.35, 0.3);  // the class's size: near, not exact
+  for (const Eigen::Vector3d* p : {static_cast<const Eigen::Vector3d*>(nullptr), &prior}) {
+    const auto fit = FitSegment(g, s, top, Eigen::Vector3d::UnitY(), p);
+    ASSERT_TRUE(fit);
+    EXPECT_TRUE(fit->on_support);  // the bottom reaches down to the floor plane
+    Eigen::Vector3d dims = fit->box.dimensions;
+    if (dims.x() > dims.z()) std::swap(dims.x(), dims.z());  // the yaw is free
+    EXPECT_LT((dims - size).cwiseAbs().maxCoeff(), 0.025) << dims.transpose();
+    EXPECT_LT((fit->box.center - centre).norm(), 0.02) << fit->box.center.transpose();
+  }
+  EXPECT_FALSE(FitSegment(g, s, 0, Eigen::Vector3d::UnitY(), nullptr));  // the floor
+  EXPECT_FALSE(FitSegment(g, s, g.size(), Eigen::Vector3d::UnitY(), nullptr));
+}
+
+// A floor (2 x 2 m) and the front half (z <= 0) of a bottle-like cylinder standing on it, radius
+// 5 cm, 30 cm tall, open at the top: what cameras on one side see of a bottle.
+Mesh HalfCylinderOnAFloor() {
+  Mesh mesh;
+  auto add = [&](const Eigen::Vector3f& p, const Eigen::Vector3f& n) {
+    mesh.vertices.push_back(p);
+    mesh.normals.push_back(n);
+    mesh.colors.push_back(Eigen::Vector3f::Constant(0.5f));
+    return static_cast<int>(mesh.vertices.size()) - 1;
+  };
+  const int cells = 100;
+  for (int i = 0; i <= cells; ++i)
+    for (int j = 0; j <= cells; ++j)
+      add(Eigen::Vector3f(-1.0f + 0.02f * j, 0.0f, -1.0f + 0.02f * i), Eigen::Vector3f::UnitY());
+  for (int i = 0; i < cells; ++i)
+    for (int j = 0; j < cells; ++j) {
+      const int v = i * (cells + 1) + j;
+      mesh.triangles.emplace_back(v, v + cells + 1, v + 1);
+      mesh.triangles.emplace_back(v + 1, v + cells + 1, v + cells + 2);
+    }
+  const int rings = 30, around = 16;
+  const int first = static_cast<int>(mesh.vertices.size());
+  for (int r = 0; r <= rings; ++r)
+    for (int k = 0; k <= around; ++k) {
+      const float a = static_cast<float>(M_PI + M_PI * k / around);  // z = 0.05 sin(a) <= 0
+      const Eigen::Vector3f n(std::cos(a), 0.0f, std::sin(a));
+      add(Eigen::Vector3f(0.05f * n.x(), 0.005f + 0.01f * r, 0.05f * n.z()), n);
+    }
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k < around; ++k) {
+      const int v = first + r * (around + 1) + k;
+      mesh.triangles.emplace_back(v, v + 1, v + around + 1);
+      mesh.triangles.emplace_back(v + 1, v + around + 2, v + around + 1);
+    }
+  return mesh;
+}
+
+TEST(SegmentFit, AnObjectSeenFromOneSideGrowsTowardsThePriorOnItsUnseenSide) {
+  const Mesh mesh = HalfCylinderOnAFloor();
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const SceneSegments s = SegmentScene(g);
+  int side = -1;  // a triangle at mid-height on the front
+  for (int t = 0; t < g.size() && side < 0; ++t)
+    if (std::abs(g.centroid[t].y() - 0.15f) < 0.01f && g.centroid[t].z() < -0.045f) side = t;
+  ASSERT_GE(side, 0);
+  const Eigen::Vector3d prior(0.1, 0.3, 0.1);
+  const auto plain = FitSegment(g, s, side, Eigen::Vector3d::UnitY(), nullptr);
+  const auto filled = FitSegment(g, s, side, Eigen::Vector3d::UnitY(), &prior);
+  ASSERT_TRUE(plain && filled);
+  EXPECT_TRUE(plain->on_support);
+  EXPECT_NEAR(plain->box.dimensions.y(), 0.305, 0.015);
+  EXPECT_NEAR(plain->box.dimensions.minCoeff(), 0.05, 0.01);  // only the front half was seen
+  // The mean normal leans to -z: half the missing 5 cm grows on the +z side.
+  const double plain_depth = plain->box.dimensions.x() + plain->box.dimensions.z();
+  const double filled_depth = filled->box.dimensions.x() + filled->box.dimensions.z();
+  EXPECT_NEAR(filled_depth - plain_depth, 0.025, 0.008);
+  EXPECT_NEAR(filled->box.center.z() - plain->box.center.z(), 0.0125, 0.005);
+}
+
+TEST(SceneSegmentOptions, BadFieldsAreNamed) {
+  SceneSegmentOptions o;
+  o.gap_m = -1;
+  try {
+    o.Validate();
+    FAIL();
+  } catch (const OptionError& e) {
+    EXPECT_NE(std::string(e.what()).find("gap_m"), std::string::npos);
+  }
+  SegmentFitOptions f;
+  f.unseen_fill = 2;
+  EXPECT_THROW(f.Validate(), OptionError);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <queue>
 
@@ -14,6 +15,9 @@ namespace scenelabel {
 
 struct ScenePicker::Impl {
   RayCaster caster;
+  std::once_flag segmented;
+  SurfaceGraph graph;
+  SceneSegments segments;
 };
 
 ScenePicker::ScenePicker(Mesh mesh) : impl_(std::make_unique<Impl>()), mesh_(std::move(mesh)) {
@@ -53,6 +57,27 @@ std::optional<SurfaceHit> ScenePicker::Pick(const ViewRay& ray) const {
   return out;
 }
 
+const SceneSegments& ScenePicker::Segments() const {
+  std::call_once(impl_->segmented, [this] {
+    impl_->graph = BuildSurfaceGraph(mesh_);
+    impl_->segments = SegmentScene(impl_->graph);
+  });
+  return impl_->segments;
+}
+
+const SurfaceGraph& ScenePicker::Graph() const {
+  Segments();
+  return impl_->graph;
+}
+
+std::optional<SegmentFit> FitObjectAtHit(const ScenePicker& picker, const SurfaceHit& hit,
+                                         const Eigen::Vector3d& up,
+                                         const Eigen::Vector3d* class_size) {
+  if (hit.triangle < 0 || hit.triangle >= static_cast<int>(picker.mesh().triangles.size()))
+    return std::nullopt;
+  return FitSegment(picker.Graph(), picker.Segments(), hit.triangle, up, class_size);
+}
+
 void ScenePicker::Neighbours(int t, std::vector<int>* out) const {
   out->clear();
   for (int c = 0; c < 3; ++c) {
@@ -61,24 +86,6 @@ void ScenePicker::Neighbours(int t, std::vector<int>* out) const {
       if (vertex_triangles_[i] != t) out->push_back(vertex_triangles_[i]);
   }
 }
-
-namespace {
-
-// A right-handed rotation with the given box y axis (up) and a horizontal x direction.
-Eigen::Quaterniond UprightRotation(const Eigen::Vector3d& up, const Eigen::Vector3d& x_hint) {
-  Eigen::Vector3d y = up.normalized();
-  Eigen::Vector3d x = x_hint - x_hint.dot(y) * y;
-  if (x.norm() < 1e-9) x = y.unitOrthogonal();
-  x.normalize();
-  const Eigen::Vector3d z = x.cross(y);
-  Eigen::Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = y;
-  r.col(2) = z;
-  return Eigen::Quaterniond(r).normalized();
-}
-
-}  // namespace
 
 OrientedBox PlaceBoxOnSurface(const SurfaceHit& hit, const Eigen::Vector3d& up,
                               bool gravity_aligned, const Eigen::Vector3d& size,

@@ -10,6 +10,7 @@
 
 #include "scenelabel/geometry/mesh.h"
 #include "scenelabel/geometry/oriented_box.h"
+#include "scenelabel/segment/segment_fit.h"
 #include "scenelabel/studio/view_camera.h"
 
 namespace scenelabel {
@@ -32,6 +33,10 @@ class ScenePicker {
   const Mesh& mesh() const { return mesh_; }
   // Triangles sharing a vertex with triangle t.
   void Neighbours(int t, std::vector<int>* out) const;
+  // The mesh's surface graph and scene segmentation (scene_segments.h), built on the first call
+  // (thread-safe), then kept.
+  const SceneSegments& Segments() const;
+  const SurfaceGraph& Graph() const;
 
  private:
   struct Impl;
@@ -71,6 +76,12 @@ struct FitResult {
 // is on the support itself.
 std::optional<FitResult> FitBoxAtHit(const ScenePicker& picker, const SurfaceHit& hit,
                                      const Eigen::Vector3d& up, const FitOptions& options = {});
+
+// Shift+click and `scenelabel fit`: the tight upright box of the scene segment under the hit
+// (FitSegment), with the class's size as a soft prior when given. Empty on support.
+std::optional<SegmentFit> FitObjectAtHit(const ScenePicker& picker, const SurfaceHit& hit,
+                                         const Eigen::Vector3d& up,
+                                         const Eigen::Vector3d* class_size);
 
 // Intersection over union of two boxes' volumes (an 80^3 grid estimate, within about 0.02).
 double BoxIou3d(const OrientedBox& a, const OrientedBox& b);

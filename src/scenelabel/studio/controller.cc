@@ -69,7 +69,7 @@ std::string StudioController::Click(const ViewRay& ray, bool shift) {
       box.class_id = class_id;
       std::string what = "add box";
       if (shift) {
-        const std::optional<FitResult> fit = FitBoxAtHit(*picker_, *hit, up_);
+        const std::optional<SegmentFit> fit = FitAt(*hit, class_id);
         if (!fit) return "that is the supporting surface: click the object";
         box.box = fit->box;
         what = "add fitted box";
@@ -137,6 +137,11 @@ std::string StudioController::Click(const ViewRay& ray, bool shift) {
   return "";
 }
 
+std::optional<SegmentFit> StudioController::FitAt(const SurfaceHit& hit, int class_id) const {
+  const ClassInfo* info = document_->metadata().Find(class_id);
+  return FitObjectAtHit(*picker_, hit, up_, info ? &info->size : nullptr);
+}
+
 std::string StudioController::FitSelected(const ViewRay& ray_to_box) {
   const Selection s = document_->selection();
   if (s.kind != ItemKind::kBox) return "select a box first";
@@ -151,7 +156,7 @@ std::string StudioController::FitSelected(const ViewRay& ray_to_box) {
     hit = picker_->Pick(down);
   }
   if (!hit) return "no surface in the box";
-  const std::optional<FitResult> fit = FitBoxAtHit(*picker_, *hit, up_);
+  const std::optional<SegmentFit> fit = FitAt(*hit, a.boxes[s.index].class_id);
   if (!fit) return "could not fit: the box holds only the supporting surface";
   a.boxes[s.index].box = fit->box;
   document_->Edit("fit box", a, s);

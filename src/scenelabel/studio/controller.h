@@ -51,6 +51,8 @@ class StudioController {
 
  private:
   std::string SelectAt(const ViewRay& ray);
+  // The fit under a hit, with the class's metadata size (if any) as the prior.
+  std::optional<SegmentFit> FitAt(const SurfaceHit& hit, int class_id) const;
   AnnotationDocument* document_;
   const ScenePicker* picker_;
   Eigen::Vector3d up_;

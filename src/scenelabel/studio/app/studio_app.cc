@@ -25,6 +25,7 @@
 #include "scenelabel/labels/object_geometry.h"
 #include "scenelabel/labels/preview.h"
 #include "scenelabel/studio/controller.h"
+#include "scenelabel/studio/scene_fit.h"
 #include "scenelabel/studio/studio_input.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/log.h"
@@ -168,9 +169,7 @@ class StudioWindow {
     input_ = std::make_unique<StudioInput>(
         &camera_, [this]() -> StudioController& { return Controller(); },
         [this] { return ControllerReady(); }, document_.get(), &view_);
-    const fs::path capture = layout_.CaptureInfo();
-    gravity_aligned_ = fs::exists(capture) && ReadCaptureInfo(capture).gravity_aligned;
-    up_ = gravity_aligned_ ? Eigen::Vector3d(0, 1, 0) : Eigen::Vector3d(0, -1, 0);
+    up_ = SceneUp(layout_, &gravity_aligned_);
     if (fs::exists(layout_.TrajectoryLog())) poses_ = ReadTrajectoryLog(layout_.TrajectoryLog());
     if (fs::exists(layout_.FramesCsv())) records_ = ReadFramesCsv(layout_.FramesCsv());
     if (fs::exists(layout_.Intrinsics())) intrinsics_ = ReadCameraIntrinsics(layout_.Intrinsics());

@@ -1,0 +1,119 @@
+// `scenelabel fit` on an integrated synthetic scene: a ray from a capture camera onto each object
+// gives a box close to its true box, with the class asked for; bad input gets one line, exit 2, and
+// the scene's annotations.json stays as it was.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "scenelabel/io/annotations.h"
+#include "scenelabel/io/ply_io.h"
+#include "scenelabel/io/poses.h"
+#include "scenelabel/io/scene_layout.h"
+#include "scenelabel/studio/box_tools.h"
+#include "scenelabel/util/text.h"
+#include "testing/testing.h"
+
+namespace scenelabel {
+namespace {
+namespace fs = std::filesystem;
+using testing::CliResult;
+using testing::RunCli;
+using testing::TempDir;
+
+std::string RayDownOnto(const OrientedBox& box) {
+  const Eigen::Vector3d o = box.center + Eigen::Vector3d(0, 2, 0);
+  return FormatDouble(o.x()) + "," + FormatDouble(o.y()) + "," + FormatDouble(o.z()) + ",0,-1,0";
+}
+
+std::string RayText(const ViewRay& ray) {
+  std::string out;
+  for (int k = 0; k < 6; ++k)
+    out += (k ? "," : "") + FormatDouble(k < 3 ? ray.origin[k] : ray.direction[k - 3]);
+  return out;
+}
+
+// A ray from the first capture camera (every 5th) that sees the object's middle, or a point up
+// its axis: the surface it meets first lies in the object's true box.
+std::optional<ViewRay> RayFromACamera(const ScenePicker& picker, const std::vector<Rigid3d>& poses,
+                                      const OrientedBox& box) {
+  for (const double lift : {0.0, 0.2, 0.4})
+    for (size_t i = 0; i < poses.size(); i += 5) {
+      ViewRay ray;
+      ray.origin = poses[i].translation;
+      const Eigen::Vector3d aim =
+          box.center + box.rotation * Eigen::Vector3d(0, lift * box.dimensions.y(), 0);
+      ray.direction = (aim - ray.origin).normalized();
+      const auto hit = picker.Pick(ray);
+      if (hit && box.Contains(hit->point, 0.01)) return ray;
+    }
+  return std::nullopt;
+}
+
+TEST(FitE2E, ARayOntoEachObjectFitsItsTrueBoxWithTheClassAskedFor) {
+  TempDir dir;
+  const std::string error = testing::MakeSynthScene(dir.path(), 4, 40);
+  ASSERT_TRUE(error.empty()) << error;
+  const fs::path scene = dir.path() / "ds" / "cap";
+  const Annotations truth = ReadAnnotations(SceneLayout(scene).GroundTruth().Boxes());
+  ASSERT_FALSE(truth.boxes.empty());
+  const std::string before = ReadTextFile(scene / "annotations.json");
+  const SceneLayout layout(scene);
+  const ScenePicker picker(ReadMesh(layout.IntegratedMesh()));
+  const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
+  double sum = 0;
+  for (const BoxAnnotation& object : truth.boxes) {
+    const std::optional<ViewRay> ray = RayFromACamera(picker, poses, object.box);
+    ASSERT_TRUE(ray) << "class " << object.class_id;
+    const CliResult r = RunCli({"fit", scene.string(), "--ray", RayText(*ray), "--class",
+                                std::to_string(object.class_id)});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j.at("class_id").get<int>(), object.class_id);
+    nlohmann::json doc = {{"bounding_boxes", nlohmann::json::array({j})}};
+    const Annotations fitted = ParseAnnotations(doc, "fit output");
+    const double iou = BoxIou3d(fitted.boxes[0].box, object.box);
+    EXPECT_GT(iou, 0.4) << "class " << object.class_id << " ray " << RayText(*ray) << ": " << r.out;
+    sum += iou;
+  }
+  EXPECT_GT(sum / truth.boxes.size(), 0.65);
+  EXPECT_EQ(ReadTextFile(scene / "annotations.json"), before);  // fit only prints
+}
+
+TEST(FitE2E, BadInputGivesOneLineAndExit2) {
+  TempDir dir;
+  const std::string error = testing::MakeSynthScene(dir.path(), 4, 40);
+  ASSERT_TRUE(error.empty()) << error;
+  const fs::path scene = dir.path() / "ds" / "cap";
+  const std::string before = ReadTextFile(scene / "annotations.json");
+  const OrientedBox object = ReadAnnotations(SceneLayout(scene).GroundTruth().Boxes()).boxes[0].box;
+  struct Case {
+    std::vector<std::string> args;
+    std::string names;
+  };
+  const std::vector<Case> cases = {
+      {{"fit", scene.string(), "--ray", "0,50,0,0,1,0"}, "misses"},         // away from the scene
+      {{"fit", scene.string(), "--ray", "0,0,0,0,0,0"}, "--ray"},           // no direction
+      {{"fit", scene.string(), "--ray", "1,2,3"}, "six numbers"},           // too few numbers
+      {{"fit", scene.string(), "--ray", "1,2,nan,0,-1,0"}, "six numbers"},  // not finite
+      {{"fit", scene.string(), "--ray", RayDownOnto(object), "--class", "99"}, "metadata.json"},
+      {{"fit", (dir.path() / "ds").string(), "--ray", RayDownOnto(object)}, "integrated.ply"},
+  };
+  for (const Case& c : cases) {
+    const CliResult r = RunCli(c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args[3] << ": " << r.err;
+    EXPECT_NE(r.err.find(c.names), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  // A ray straight down onto the floor far from every object meets only support.
+  const Eigen::Vector3d far = object.center + Eigen::Vector3d(3, 0, 3);
+  const CliResult floor =
+      RunCli({"fit", scene.string(), "--ray",
+              FormatDouble(far.x()) + ",5," + FormatDouble(far.z()) + ",0,-1,0"});
+  EXPECT_EQ(floor.exit_code, 2) << floor.out;
+  EXPECT_EQ(ReadTextFile(scene / "annotations.json"), before);
+}
+
+}  // namespace
+}  // namespace scenelabel
