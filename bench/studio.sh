@@ -26,7 +26,11 @@ for seed in 2000 2001 2002 2003 2004 2005 2006 2007; do
   [ -f "$s/scene/integrated.ply" ] && CLUTTER+=("$s")
 done
 CLUTTER_TABLE="(run bench/label_accuracy.sh test first)"
-[ ${#CLUTTER[@]} -gt 0 ] && CLUTTER_TABLE=$("$FIT" "${CLUTTER[@]}" 2>/dev/null)
+PROPOSAL_TABLE=""
+if [ ${#CLUTTER[@]} -gt 0 ]; then
+  CLUTTER_TABLE=$("$FIT" "${CLUTTER[@]}" 2>/dev/null)
+  PROPOSAL_TABLE=$("$(dirname "$BIN")/proposals" "${CLUTTER[@]}")
+fi
 
 # Frame time: the ~1M-triangle mesh of the label benchmark, 200 frames without vsync.
 FRAMES=$(xvfb-run -a -s "-screen 0 1280x800x24" "$BIN" studio "$LABEL_DS/fine-mesh/capture-integrate-1000" --report-frames 200 2>&1 | grep "ms per frame")
@@ -55,6 +59,10 @@ cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
   echo "point of the box a camera sees on the object): target mean >= 0.75, every category >= 0.6."
   echo
   echo "$CLUTTER_TABLE"
+  echo
+  echo "Proposals on the same scenes (recall at 3D IoU >= 0.5; target recall >= 0.9, precision >= 0.7, class >= 0.8):"
+  echo
+  echo "$PROPOSAL_TABLE"
   echo
   echo "Under Xvfb (${GL:-Mesa llvmpipe}), 1280x800 window:"
   echo

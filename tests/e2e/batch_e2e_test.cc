@@ -144,15 +144,20 @@ TEST_F(BatchE2E, RunsEveryStageThenOnlyWhatChangedAndBadScenesFailAlone) {
 
   // A rerun runs nothing: every stamp stays as it was.
   const auto before = Stamps(Dataset());
-  EXPECT_EQ(before.size(), 10u);  // 3 scenes x 3 stages + export
+  EXPECT_EQ(before.size(), 13u);  // 3 scenes x 4 stages + export
   r = RunCli({"batch", "--out", Dataset().string()});
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_TRUE(Changed(before, Stamps(Dataset())).empty());
 
-  // A new key beside the boxes (what proposals will be) changes nothing label reads.
+  // The propose stage left proposals beside the boxes; other proposals change nothing that
+  // propose or label reads.
   const fs::path annotations = Dataset() / "c2" / "annotations.json";
   nlohmann::json a = ReadJson(annotations);
-  a["proposals"] = nlohmann::json::array();
+  EXPECT_TRUE(a.contains("proposals")) << a.dump();
+  a["proposals"] = nlohmann::json::array({{{"class_id", 0},
+                                           {"position", {0, 0, 0}},
+                                           {"dimensions", {0.1, 0.1, 0.1}},
+                                           {"score", 0.5}}});
   testing::WriteText(annotations, a.dump());
   r = RunCli({"batch", "--out", Dataset().string()});
   EXPECT_TRUE(Changed(before, Stamps(Dataset())).empty());
@@ -217,7 +222,7 @@ TEST_F(BatchE2E, AKilledRunnerLeavesNoChildAndTheRerunFinishes) {
   const CliResult r = RunCli({"batch", "--out", Dataset().string()});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   const auto after = Stamps(Dataset());
-  EXPECT_EQ(after.size(), 13u);  // 4 scenes x 3 stages + export
+  EXPECT_EQ(after.size(), 17u);  // 4 scenes x 4 stages + export
   for (const auto& [key, text] : before) EXPECT_EQ(after.at(key), text) << key << " was redone";
   EXPECT_TRUE(Leftovers(Dataset()).empty()) << Leftovers(Dataset()).front();
   EXPECT_EQ(Status()["counts"]["label"]["done"], 4);

@@ -1,5 +1,6 @@
-// `scenelabel fit` on an integrated synthetic scene: a ray from a capture camera onto each object
-// gives a box close to its true box, with the class asked for; bad input gets one line, exit 2, and
+// `scenelabel fit` and `scenelabel propose` on an integrated synthetic scene: a ray from a capture
+// camera onto each object gives a box close to its true box, with the class asked for; propose
+// finds most objects, with their classes, beside the boxes; bad input gets one line, exit 2, and
 // the scene's annotations.json stays as it was.
 #include <gtest/gtest.h>
 
@@ -10,6 +11,7 @@
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/scene_layout.h"
+#include "scenelabel/segment/proposals.h"
 #include "scenelabel/studio/box_tools.h"
 #include "scenelabel/util/text.h"
 #include "testing/testing.h"
@@ -113,6 +115,48 @@ TEST(FitE2E, BadInputGivesOneLineAndExit2) {
               FormatDouble(far.x()) + ",5," + FormatDouble(far.z()) + ",0,-1,0"});
   EXPECT_EQ(floor.exit_code, 2) << floor.out;
   EXPECT_EQ(ReadTextFile(scene / "annotations.json"), before);
+}
+
+TEST(ProposeE2E, ProposalsFindTheObjectsBesideTheBoxesAndBadInputChangesNothing) {
+  TempDir dir;
+  const std::string error = testing::MakeSynthScene(dir.path(), 4, 40);
+  ASSERT_TRUE(error.empty()) << error;
+  const fs::path scene = dir.path() / "ds" / "cap";
+  const Annotations before = ReadAnnotations(scene / "annotations.json");
+  const CliResult r = RunCli({"propose", scene.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Annotations after = ReadAnnotations(scene / "annotations.json");
+  auto without_proposals = [](Annotations a) {
+    a.proposals.clear();
+    return AnnotationsToJson(a);
+  };
+  EXPECT_EQ(without_proposals(after), without_proposals(before));  // what label reads
+  ASSERT_FALSE(after.proposals.empty());
+  EXPECT_TRUE(fs::exists(scene / "annotations.json.bak"));
+  const Annotations truth = ReadAnnotations(SceneLayout(scene).GroundTruth().Boxes());
+  int found = 0, right_class = 0;
+  for (const BoxAnnotation& object : truth.boxes) {
+    for (const ProposalAnnotation& p : after.proposals) {
+      if (UprightBoxIou(p.box.box, object.box, Eigen::Vector3d::UnitY()) < 0.5) continue;
+      ++found;
+      right_class += p.box.class_id == object.class_id;
+      break;
+    }
+  }
+  EXPECT_GE(found * 2, static_cast<int>(truth.boxes.size()));  // at least half the objects
+  EXPECT_GE(right_class * 4, found * 3);
+  for (const ProposalAnnotation& p : after.proposals) EXPECT_TRUE(p.score >= 0 && p.score <= 1);
+  // Bad input: one line, exit 2, annotations.json as it was.
+  const std::string kept = ReadTextFile(scene / "annotations.json");
+  for (const auto& [args, names] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"propose", scene.string(), "--min-score", "2"}, "--min-score"},
+           {{"propose", (dir.path() / "ds").string()}, "integrated.ply"}}) {
+    const CliResult bad = RunCli(args);
+    EXPECT_EQ(bad.exit_code, 2) << bad.err;
+    EXPECT_NE(bad.err.find(names), std::string::npos) << bad.err;
+    EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  }
+  EXPECT_EQ(ReadTextFile(scene / "annotations.json"), kept);
 }
 
 }  // namespace

@@ -130,6 +130,9 @@ std::vector<std::string> SceneTask::CommandArgs() const {
     case Stage::kIntegrate:
       args = {"integrate", scene};
       break;
+    case Stage::kPropose:
+      args = {"propose", scene};
+      break;
     case Stage::kLabel:
       args = {"label", scene};
       break;
@@ -156,6 +159,15 @@ std::optional<std::string> SceneTask::InputFingerprint(FileHashCache* cache) con
       if (!fs::exists(s.FramesCsv())) return std::nullopt;
       AddSceneFrames(s, &f, cache);
       break;
+    case Stage::kPropose:
+      // What propose reads: the mesh, the first pose and gravity (for up), the classes; not
+      // scene/up.json, which it writes, nor annotations.json, whose proposals it replaces.
+      if (!fs::exists(s.IntegratedMesh())) return std::nullopt;
+      f.AddFile("integrated.ply", s.IntegratedMesh(), cache);
+      f.AddFile("trajectory.log", s.TrajectoryLog(), cache);
+      f.AddFile("capture.json", s.CaptureInfo(), cache);
+      f.AddFile("metadata.json", s.FindMetadata(), cache);
+      break;
     case Stage::kLabel: {
       if (!fs::exists(s.IntegratedMesh())) return std::nullopt;
       AddSceneFrames(s, &f, cache);
@@ -168,6 +180,7 @@ std::optional<std::string> SceneTask::InputFingerprint(FileHashCache* cache) con
           // beside them (proposals, the studio's own).
           Annotations a = ReadAnnotations(s.Annotations());
           a.extra = nlohmann::json::object();
+          a.proposals.clear();
           annotations = AnnotationsToJson(a).dump();
         } catch (const InputError& e) {
           annotations = std::string("unreadable: ") + e.what();

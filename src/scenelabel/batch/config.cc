@@ -24,6 +24,7 @@ bool SetByBatch(Stage stage, const std::string& option) {
     case Stage::kImport:
       return option == "out" || option == "o" || option == "force" || option == "keep-annotations";
     case Stage::kIntegrate:
+    case Stage::kPropose:
     case Stage::kLabel:
       return false;
     case Stage::kExport:
@@ -118,13 +119,14 @@ StageResources ReadResources(const nlohmann::json& section, StageResources r,
 }  // namespace
 
 const std::vector<Stage>& SceneStages() {
-  static const std::vector<Stage> stages = {Stage::kImport, Stage::kIntegrate, Stage::kLabel};
+  static const std::vector<Stage> stages = {Stage::kImport, Stage::kIntegrate, Stage::kPropose,
+                                            Stage::kLabel};
   return stages;
 }
 
 const std::vector<Stage>& AllStages() {
-  static const std::vector<Stage> stages = {Stage::kImport, Stage::kIntegrate, Stage::kLabel,
-                                            Stage::kExport};
+  static const std::vector<Stage> stages = {Stage::kImport, Stage::kIntegrate, Stage::kPropose,
+                                            Stage::kLabel, Stage::kExport};
   return stages;
 }
 
@@ -134,6 +136,8 @@ const char* StageName(Stage stage) {
       return "import";
     case Stage::kIntegrate:
       return "integrate";
+    case Stage::kPropose:
+      return "propose";
     case Stage::kLabel:
       return "label";
     case Stage::kExport:

@@ -18,7 +18,7 @@
 
 namespace scenelabel {
 
-enum class Stage { kImport, kIntegrate, kLabel, kExport };
+enum class Stage { kImport, kIntegrate, kPropose, kLabel, kExport };
 
 // Per-scene stages in order; export runs once over the dataset after them.
 const std::vector<Stage>& SceneStages();

@@ -1,5 +1,5 @@
 configure_file(version.h.in ${CMAKE_BINARY_DIR}/generated/scenelabel/version.h)
-add_executable(scenelabel main.cc cmd_import.cc cmd_check.cc cmd_synth.cc cmd_integrate.cc cmd_eval.cc cmd_label.cc cmd_export.cc cmd_preview.cc cmd_studio.cc cmd_fit.cc cmd_batch.cc cli_common.cc)
+add_executable(scenelabel main.cc cmd_import.cc cmd_check.cc cmd_synth.cc cmd_integrate.cc cmd_eval.cc cmd_label.cc cmd_export.cc cmd_preview.cc cmd_studio.cc cmd_fit.cc cmd_propose.cc cmd_batch.cc cli_common.cc)
 target_include_directories(scenelabel PRIVATE ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(scenelabel PRIVATE ${SCENELABEL_WARNINGS})
 target_link_libraries(scenelabel PRIVATE scenelabel_importers scenelabel_recon scenelabel_labels scenelabel_export scenelabel_synth scenelabel_studio_app scenelabel_batch CLI11::CLI11 TBB::tbb)

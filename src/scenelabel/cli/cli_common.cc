@@ -36,6 +36,7 @@ void AddAllCommands(CLI::App& app) {
   AddPreviewCommand(app);
   AddStudioCommand(app);
   AddFitCommand(app);
+  AddProposeCommand(app);
   AddEvalCommand(app);
   AddBatchCommand(app);
 }

@@ -23,6 +23,7 @@ void AddExportCommand(CLI::App& app);
 void AddPreviewCommand(CLI::App& app);
 void AddStudioCommand(CLI::App& app);
 void AddFitCommand(CLI::App& app);
+void AddProposeCommand(CLI::App& app);
 void AddBatchCommand(CLI::App& app);
 // Every subcommand above, in the order --help lists them.
 void AddAllCommands(CLI::App& app);

@@ -89,29 +89,40 @@ const json& ListOrEmpty(const json& root, const char* key, const fs::path& path)
   return root[key];
 }
 
+BoxAnnotation ParseBox(const json& item, const std::string& where, const fs::path& path,
+                       std::initializer_list<const char*> also_known) {
+  BoxAnnotation box;
+  box.class_id = ReadClassId(item, where, path);
+  box.box.center = ReadVector3(item, "position", where, path);
+  box.box.rotation = ReadOrientation(item, where, path);
+  box.box.dimensions = ReadVector3(item, "dimensions", where, path);
+  if ((box.box.dimensions.array() <= 0).any()) {
+    throw InputError(path.string(), where + ".dimensions",
+                     "expected positive extents, got [" + FormatDouble(box.box.dimensions.x()) +
+                         ", " + FormatDouble(box.box.dimensions.y()) + ", " +
+                         FormatDouble(box.box.dimensions.z()) + "]");
+  }
+  box.extra = Strip(item, {"class_id", "instance_id", "position", "orientation", "dimensions"});
+  for (const char* key : also_known) box.extra.erase(key);
+  return box;
+}
+
+json BoxJson(const BoxAnnotation& b) {
+  json item = ItemWithClass(b.extra, b.class_id);
+  item["position"] = Vec3Json(b.box.center);
+  item["orientation"] = OrientationJson(b.box.rotation);
+  item["dimensions"] = Vec3Json(b.box.dimensions);
+  return item;
+}
+
 }  // namespace
 
 Annotations ParseAnnotations(const json& root, const fs::path& path) {
   RequireObject(root, path);
   Annotations out;
   const json& boxes = ListOrEmpty(root, "bounding_boxes", path);
-  for (size_t i = 0; i < boxes.size(); ++i) {
-    const std::string where = "bounding_boxes[" + std::to_string(i) + "]";
-    BoxAnnotation box;
-    box.class_id = ReadClassId(boxes[i], where, path);
-    box.box.center = ReadVector3(boxes[i], "position", where, path);
-    box.box.rotation = ReadOrientation(boxes[i], where, path);
-    box.box.dimensions = ReadVector3(boxes[i], "dimensions", where, path);
-    if ((box.box.dimensions.array() <= 0).any()) {
-      throw InputError(path.string(), where + ".dimensions",
-                       "expected positive extents, got [" + FormatDouble(box.box.dimensions.x()) +
-                           ", " + FormatDouble(box.box.dimensions.y()) + ", " +
-                           FormatDouble(box.box.dimensions.z()) + "]");
-    }
-    box.extra =
-        Strip(boxes[i], {"class_id", "instance_id", "position", "orientation", "dimensions"});
-    out.boxes.push_back(std::move(box));
-  }
+  for (size_t i = 0; i < boxes.size(); ++i)
+    out.boxes.push_back(ParseBox(boxes[i], "bounding_boxes[" + std::to_string(i) + "]", path, {}));
   const json& keypoints = ListOrEmpty(root, "keypoints", path);
   for (size_t i = 0; i < keypoints.size(); ++i) {
     const std::string where = "keypoints[" + std::to_string(i) + "]";
@@ -137,7 +148,18 @@ Annotations ParseAnnotations(const json& root, const fs::path& path) {
     rect.extra = Strip(rectangles[i], {"class_id", "instance_id", "center", "orientation", "size"});
     out.rectangles.push_back(std::move(rect));
   }
-  out.extra = Strip(root, {"bounding_boxes", "keypoints", "rectangles"});
+  const json& proposals = ListOrEmpty(root, "proposals", path);
+  for (size_t i = 0; i < proposals.size(); ++i) {
+    const std::string where = "proposals[" + std::to_string(i) + "]";
+    ProposalAnnotation p;
+    p.box = ParseBox(proposals[i], where, path, {"score"});
+    p.score = RequireNumber(RequireField(proposals[i], "score", path), where + ".score", path);
+    if (!(p.score >= 0 && p.score <= 1))
+      throw InputError(path.string(), where + ".score",
+                       "expected a score in 0..1, got " + FormatDouble(p.score));
+    out.proposals.push_back(std::move(p));
+  }
+  out.extra = Strip(root, {"bounding_boxes", "keypoints", "rectangles", "proposals"});
   return out;
 }
 
@@ -148,13 +170,7 @@ Annotations ReadAnnotations(const fs::path& path) {
 json AnnotationsToJson(const Annotations& a) {
   json root = a.extra.is_object() ? a.extra : json::object();
   json boxes = json::array();
-  for (const BoxAnnotation& b : a.boxes) {
-    json item = ItemWithClass(b.extra, b.class_id);
-    item["position"] = Vec3Json(b.box.center);
-    item["orientation"] = OrientationJson(b.box.rotation);
-    item["dimensions"] = Vec3Json(b.box.dimensions);
-    boxes.push_back(std::move(item));
-  }
+  for (const BoxAnnotation& b : a.boxes) boxes.push_back(BoxJson(b));
   json keypoints = json::array();
   for (const KeypointAnnotation& k : a.keypoints) {
     json item = ItemWithClass(k.extra, k.class_id);
@@ -172,6 +188,15 @@ json AnnotationsToJson(const Annotations& a) {
   root["bounding_boxes"] = std::move(boxes);
   root["keypoints"] = std::move(keypoints);
   root["rectangles"] = std::move(rectangles);
+  if (!a.proposals.empty()) {
+    json proposals = json::array();
+    for (const ProposalAnnotation& p : a.proposals) {
+      json item = BoxJson(p.box);
+      item["score"] = p.score;
+      proposals.push_back(std::move(item));
+    }
+    root["proposals"] = std::move(proposals);
+  }
   return root;
 }
 

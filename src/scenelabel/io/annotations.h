@@ -33,10 +33,19 @@ struct RectangleAnnotation {
   nlohmann::json extra = nlohmann::json::object();
 };
 
+// A box `scenelabel propose` found, in the top-level `proposals` list: not a label until it is
+// accepted into `bounding_boxes` (label and Stray's readers ignore the list). Its class is the
+// one whose metadata size fits best; score in 0..1.
+struct ProposalAnnotation {
+  BoxAnnotation box;
+  double score = 0.0;
+};
+
 struct Annotations {
   std::vector<BoxAnnotation> boxes;
   std::vector<KeypointAnnotation> keypoints;
   std::vector<RectangleAnnotation> rectangles;
+  std::vector<ProposalAnnotation> proposals;  // written only when there are any
   nlohmann::json extra = nlohmann::json::object();
 };
 

@@ -235,6 +235,36 @@ TEST(Annotations, RejectsBadBoxesAndNormalisesQuaternions) {
   EXPECT_NEAR(ReadAnnotations(p).boxes[0].box.rotation.norm(), 1.0, 1e-12);
 }
 
+TEST(Annotations, ProposalsRoundTripApartFromTheBoxes) {
+  TempDir dir;
+  const fs::path p = dir / "annotations.json";
+  WriteText(p, R"({"bounding_boxes": [], "proposals": [{"class_id": 2, "position": [1, 2, 3],
+      "orientation": {"w": 1, "x": 0, "y": 0, "z": 0}, "dimensions": [0.1, 0.2, 0.3],
+      "score": 0.75, "note": "kept"}]})");
+  Annotations a = ReadAnnotations(p);
+  EXPECT_TRUE(a.boxes.empty());  // label reads boxes only: a proposal is not a label
+  ASSERT_EQ(a.proposals.size(), 1u);
+  EXPECT_EQ(a.proposals[0].box.class_id, 2);
+  EXPECT_DOUBLE_EQ(a.proposals[0].score, 0.75);
+  EXPECT_FALSE(a.proposals[0].box.extra.contains("score"));
+  EXPECT_FALSE(a.extra.contains("proposals"));
+  WriteAnnotations(p, a);
+  nlohmann::json json = ReadJsonFile(p);
+  EXPECT_EQ(json["proposals"][0]["score"], 0.75);
+  EXPECT_EQ(json["proposals"][0]["note"], "kept");
+  EXPECT_EQ(json["proposals"][0]["instance_id"], 2);
+  EXPECT_TRUE(json["bounding_boxes"].empty());
+  a.proposals.clear();  // none: the key is left out, as Stray's files have it
+  WriteAnnotations(p, a);
+  EXPECT_FALSE(ReadJsonFile(p).contains("proposals"));
+  WriteText(p, R"({"proposals": [{"class_id": 0, "position": [0, 0, 0], "dimensions": [1, 1, 1],
+      "score": 1.5}]})");
+  ExpectInputError([&] { ReadAnnotations(p); }, p, "proposals[0].score");
+  WriteText(p,
+            R"({"proposals": [{"class_id": 0, "position": [0, 0, 0], "dimensions": [1, 1, 1]}]})");
+  ExpectInputError([&] { ReadAnnotations(p); }, p, "score");
+}
+
 TEST(Metadata, RoundTripWritesBothKeys) {
   TempDir dir;
   const fs::path p = dir / "metadata.json";

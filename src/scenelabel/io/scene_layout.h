@@ -58,6 +58,8 @@ struct ReconLayout {
   std::filesystem::path IntegratedMesh() const { return root / "integrated.ply"; }
   std::filesystem::path Cloud() const { return root / "cloud.ply"; }
   std::filesystem::path Report() const { return root / "integrate_report.json"; }
+  // The scene's up where the capture has no gravity (segment/scene_up.h), once estimated.
+  std::filesystem::path Up() const { return root / "up.json"; }
 };
 
 // Ground truth that came with the input (TUM/7-Scenes poses) or from `synth`: <root>/ground_truth.
@@ -103,6 +105,7 @@ struct SceneLayout {
   std::filesystem::path CaptureInfo() const { return root / "capture.json"; }
   std::filesystem::path SceneDir() const { return root / "scene"; }
   ReconLayout Recon() const { return ReconLayout(SceneDir()); }
+  std::filesystem::path Up() const { return Recon().Up(); }
   std::filesystem::path TrajectoryLog() const { return Recon().TrajectoryLog(); }
   std::filesystem::path IntegratedMesh() const { return Recon().IntegratedMesh(); }
   std::filesystem::path Cloud() const { return Recon().Cloud(); }

@@ -109,17 +109,6 @@ class UprightExtent {
   Eigen::Vector3d normal_sum_ = Eigen::Vector3d::Zero();
 };
 
-// How far a box's extents are from the prior's, as the sum of |log ratio| of the heights and of
-// the sorted horizontal extents (a box's yaw is free).
-double SizeMismatch(const Eigen::Vector3d& dims, const Eigen::Vector3d& prior) {
-  auto ratio = [](double a, double b) {
-    return std::abs(std::log(std::max(a, 1e-3) / std::max(b, 1e-3)));
-  };
-  return ratio(dims.y(), prior.y()) +
-         ratio(std::max(dims.x(), dims.z()), std::max(prior.x(), prior.z())) +
-         ratio(std::min(dims.x(), dims.z()), std::min(prior.x(), prior.z()));
-}
-
 // An object seen from one side only (a bottle's front half) has a footprint too shallow along
 // the axes its surface faces: where the prior is larger along such an axis, the box grows by a
 // fraction of the difference on the side the surface turns away from (the side never seen).
@@ -270,6 +259,21 @@ void SegmentFitOptions::Validate() const {
     throw OptionError("stack_min_inside", "a fraction in 0..1");
   if (!(support_normal_deg > 0 && support_normal_deg < 90))
     throw OptionError("support_normal_deg", "degrees in (0, 90)");
+}
+
+double SizeMismatch(const Eigen::Vector3d& dims, const Eigen::Vector3d& prior) {
+  auto ratio = [](double a, double b) {
+    return std::abs(std::log(std::max(a, 1e-3) / std::max(b, 1e-3)));
+  };
+  return ratio(dims.y(), prior.y()) +
+         ratio(std::max(dims.x(), dims.z()), std::max(prior.x(), prior.z())) +
+         ratio(std::min(dims.x(), dims.z()), std::min(prior.x(), prior.z()));
+}
+
+SegmentFit FitNode(const SurfaceGraph& graph, const SceneSegments& segments, int node,
+                   const Eigen::Vector3d& up, const SegmentFitOptions& options) {
+  options.Validate();
+  return FitAtLevel(graph, segments, node, up, options);
 }
 
 std::optional<SegmentFit> FitSegment(const SurfaceGraph& graph, const SceneSegments& segments,

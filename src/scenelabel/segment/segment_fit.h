@@ -56,4 +56,12 @@ std::optional<SegmentFit> FitSegment(const SurfaceGraph& graph, const SceneSegme
                                      const Eigen::Vector3d* prior_size,
                                      const SegmentFitOptions& options = {});
 
+// The box of one segment (with the parts under it), as FitSegment makes it at a level.
+SegmentFit FitNode(const SurfaceGraph& graph, const SceneSegments& segments, int node,
+                   const Eigen::Vector3d& up, const SegmentFitOptions& options = {});
+
+// How far box extents are from a class's size: the sum of |log ratio| of the heights and of the
+// sorted horizontal extents (a box's yaw is free). 0 for a perfect match.
+double SizeMismatch(const Eigen::Vector3d& dimensions, const Eigen::Vector3d& size);
+
 }  // namespace scenelabel

@@ -5,7 +5,9 @@
 #include <numeric>
 
 #include "scenelabel/segment/ownership.h"
+#include "scenelabel/segment/proposals.h"
 #include "scenelabel/segment/scene_segments.h"
+#include "scenelabel/segment/scene_up.h"
 #include "scenelabel/segment/segment_fit.h"
 #include "scenelabel/segment/support_surfaces.h"
 #include "scenelabel/segment/surface_graph.h"
@@ -331,6 +333,60 @@ TEST(SegmentFit, AnObjectSeenFromOneSideGrowsTowardsThePriorOnItsUnseenSide) {
   EXPECT_NEAR(filled->box.center.z() - plain->box.center.z(), 0.0125, 0.005);
 }
 
+TEST(Proposals, TwoTouchingBlocksGetOneBoxEachWithTheClassOfTheirSize) {
+  const Mesh mesh = TwoTouchingBlocks();
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const SceneSegments s = SegmentScene(g);
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  const std::vector<Eigen::Vector3d> sizes = {{0.6, 0.05, 0.6},    // a mat: neither block
+                                              {0.3, 0.3, 0.3},     // A's size
+                                              {0.25, 0.2, 0.24}};  // B's
+  const std::vector<Proposal> proposals = ProposeObjects(g, s, up, sizes);
+  const OrientedBox a = AxisBox({kA.x0, 0, kA.z0}, {kA.x1, kA.height, kA.z1});
+  const OrientedBox b = AxisBox({kB.x0, 0, kB.z0}, {kB.x1, kB.height, kB.z1});
+  ASSERT_EQ(proposals.size(), 2u);
+  for (size_t i = 1; i < proposals.size(); ++i)
+    EXPECT_GE(proposals[i - 1].score, proposals[i].score);  // best first
+  for (const Proposal& p : proposals) {
+    const double with_a = UprightBoxIou(p.box, a, up), with_b = UprightBoxIou(p.box, b, up);
+    EXPECT_GT(std::max(with_a, with_b), 0.7) << p.box.dimensions.transpose();
+    EXPECT_EQ(p.class_index, with_a > with_b ? 1 : 2);
+    EXPECT_GT(p.score, 0.3);
+    EXPECT_LE(p.score, 1.0);
+  }
+  EXPECT_NE(UprightBoxIou(proposals[0].box, a, up) > 0.7,
+            UprightBoxIou(proposals[1].box, a, up) > 0.7);  // one each
+  // The exact volume overlap of two upright boxes: half of A shifted by half its width.
+  OrientedBox shifted = a;
+  shifted.center.x() += 0.15;
+  EXPECT_NEAR(UprightBoxIou(a, shifted, up), 1.0 / 3.0, 1e-6);
+  shifted.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()));
+  EXPECT_EQ(UprightBoxIou(a, shifted, up), 0.0);  // not upright
+}
+
+TEST(SceneUp, TheFloorsNormalNearTheCamerasUpIsUp) {
+  // The two blocks on their floor, turned 20 degrees about x as a tilted first camera sees them.
+  Mesh mesh = TwoTouchingBlocks();
+  const Eigen::Matrix3f turn =
+      Eigen::AngleAxisf(0.35f, Eigen::Vector3f::UnitX()).toRotationMatrix();
+  for (Eigen::Vector3f& v : mesh.vertices) v = turn * v;
+  for (Eigen::Vector3f& n : mesh.normals) n = turn * n;
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const SceneSegments s = SegmentScene(g);
+  // The hint is the camera's up, off by 20 degrees; the floor's normal is the answer.
+  const auto up = EstimateUp(g, s, Eigen::Vector3d::UnitY());
+  ASSERT_TRUE(up);
+  EXPECT_GT(up->up.dot(turn.cast<double>() * Eigen::Vector3d::UnitY()), std::cos(0.01));
+  EXPECT_NEAR(up->angle_to_hint_deg, 20.05, 0.6);
+  EXPECT_GT(up->plane_area_m2, 3.5);
+  // A camera upside down: the same plane, turned to its side.
+  const auto down = EstimateUp(g, s, -Eigen::Vector3d::UnitY());
+  ASSERT_TRUE(down);
+  EXPECT_NEAR(down->up.dot(up->up), -1.0, 1e-9);
+  // A hint along the floor: no plane within 45 degrees of it.
+  EXPECT_FALSE(EstimateUp(g, s, Eigen::Vector3d::UnitX()));
+}
+
 TEST(SceneSegmentOptions, BadFieldsAreNamed) {
   SceneSegmentOptions o;
   o.gap_m = -1;
@@ -343,6 +399,9 @@ TEST(SceneSegmentOptions, BadFieldsAreNamed) {
   SegmentFitOptions f;
   f.unseen_fill = 2;
   EXPECT_THROW(f.Validate(), OptionError);
+  ProposalOptions p;
+  p.levels.clear();
+  EXPECT_THROW(p.Validate(), OptionError);
 }
 
 }  // namespace

@@ -5,6 +5,15 @@
 #include <optional>
 
 namespace scenelabel {
+namespace {
+
+std::string TwoDecimals(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2f", x);
+  return text;
+}
+
+}  // namespace
 
 const char* ToolName(Tool tool) {
   switch (tool) {
@@ -172,8 +181,18 @@ std::string StudioController::DeleteSelected() {
     a.keypoints.erase(a.keypoints.begin() + s.index);
   else if (s.kind == ItemKind::kRectangle)
     a.rectangles.erase(a.rectangles.begin() + s.index);
+  else if (s.kind == ItemKind::kProposal)
+    a.proposals.erase(a.proposals.begin() + s.index);
   else
     return "nothing selected";
+  if (s.kind == ItemKind::kProposal) {
+    // The next proposal stays selected, so Del after Del walks the list.
+    const int left = static_cast<int>(a.proposals.size());
+    const Selection next =
+        left > 0 ? Selection{ItemKind::kProposal, std::min(s.index, left - 1)} : Selection();
+    document_->Edit("reject proposal", a, next);
+    return "rejected proposal (" + std::to_string(left) + " left)";
+  }
   document_->Edit("delete", a, Selection());
   return "deleted";
 }
@@ -194,6 +213,7 @@ std::string StudioController::SetClassOfSelected(int class_id) {
   document_->SetCurrentClass(class_id);
   const Selection s = document_->selection();
   Annotations a = document_->annotations();
+  if (s.kind == ItemKind::kProposal) return AcceptSelectedProposal(class_id);
   if (s.kind == ItemKind::kBox)
     a.boxes[s.index].class_id = class_id;
   else if (s.kind == ItemKind::kKeypoint)
@@ -204,6 +224,48 @@ std::string StudioController::SetClassOfSelected(int class_id) {
     return "class " + document_->ClassName(class_id) + " for new items";
   document_->Edit("set class", a, s);
   return "class " + document_->ClassName(class_id);
+}
+
+std::string StudioController::CycleProposal(int step) {
+  const int n = static_cast<int>(document_->annotations().proposals.size());
+  if (n == 0) return "no proposals (run `scenelabel propose`)";
+  const Selection s = document_->selection();
+  const int from = s.kind == ItemKind::kProposal ? s.index : (step > 0 ? -1 : n);
+  const int index = ((from + step) % n + n) % n;
+  document_->Select({ItemKind::kProposal, index});
+  const ProposalAnnotation& p = document_->annotations().proposals[index];
+  return "proposal " + std::to_string(index + 1) + " of " + std::to_string(n) + ": " +
+         document_->ClassName(p.box.class_id) + ", score " + TwoDecimals(p.score);
+}
+
+std::string StudioController::AcceptSelectedProposal(std::optional<int> class_id) {
+  const Selection s = document_->selection();
+  if (s.kind != ItemKind::kProposal) return "select a proposal first (Tab)";
+  Annotations a = document_->annotations();
+  BoxAnnotation box = a.proposals[s.index].box;
+  if (class_id) box.class_id = *class_id;
+  a.proposals.erase(a.proposals.begin() + s.index);
+  a.boxes.push_back(box);
+  document_->Edit("accept proposal", a, {ItemKind::kBox, static_cast<int>(a.boxes.size()) - 1});
+  return "accepted proposal as " + document_->ClassName(box.class_id);
+}
+
+std::string StudioController::AcceptProposalsAbove(double score) {
+  Annotations a = document_->annotations();
+  std::vector<ProposalAnnotation> rest;
+  int accepted = 0;
+  for (const ProposalAnnotation& p : a.proposals) {
+    if (p.score >= score) {
+      a.boxes.push_back(p.box);
+      ++accepted;
+    } else {
+      rest.push_back(p);
+    }
+  }
+  if (accepted == 0) return "no proposal scores " + TwoDecimals(score) + " or more";
+  a.proposals = std::move(rest);
+  document_->Edit("accept proposals", a, Selection());
+  return "accepted " + std::to_string(accepted) + " proposals";
 }
 
 void StudioController::SetBox(int index, const OrientedBox& box, const std::string& what) {

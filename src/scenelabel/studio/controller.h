@@ -31,6 +31,14 @@ class StudioController {
   std::string DeleteSelected();
   std::string DuplicateSelected();
   std::string SetClassOfSelected(int class_id);
+  // Proposals (`scenelabel propose`): Tab / Shift+Tab select the next / previous one (step +1 or
+  // -1); Enter accepts the selected one into the boxes (with `class_id`, or its guessed class),
+  // a digit accepts it with that class (SetClassOfSelected), Del rejects it (DeleteSelected).
+  // Every accept and reject is one undoable edit; so is accepting all above a score.
+  std::string CycleProposal(int step);
+  std::string AcceptSelectedProposal(std::optional<int> class_id = std::nullopt);
+  std::string AcceptProposalsAbove(double score);
+
   // Replaces box `index` (numeric fields, handles).
   void SetBox(int index, const OrientedBox& box, const std::string& what);
 

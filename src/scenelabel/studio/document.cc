@@ -50,6 +50,7 @@ void AnnotationDocument::Select(Selection s) {
       s.kind == ItemKind::kBox         ? static_cast<int>(annotations_.boxes.size())
       : s.kind == ItemKind::kKeypoint  ? static_cast<int>(annotations_.keypoints.size())
       : s.kind == ItemKind::kRectangle ? static_cast<int>(annotations_.rectangles.size())
+      : s.kind == ItemKind::kProposal  ? static_cast<int>(annotations_.proposals.size())
                                        : 0;
   selection_ = (s.index >= 0 && s.index < count) ? s : Selection();
 }

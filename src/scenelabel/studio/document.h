@@ -11,7 +11,7 @@
 
 namespace scenelabel {
 
-enum class ItemKind { kNone, kBox, kKeypoint, kRectangle };
+enum class ItemKind { kNone, kBox, kKeypoint, kRectangle, kProposal };
 
 struct Selection {
   ItemKind kind = ItemKind::kNone;

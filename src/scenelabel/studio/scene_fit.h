@@ -1,6 +1,8 @@
-// `scenelabel fit`: the studio's Shift+click fit on a scene folder, for scripts, tests and batch
-// use. The same steps as the window: the scene's up, the mesh under the ray (ScenePicker), the
-// segment's box (FitObjectAtHit) with the class's metadata size as a prior.
+// `scenelabel fit` and `scenelabel propose` on a scene folder. fit is the studio's Shift+click,
+// for scripts, tests and batch use: the same steps as the window (the scene's up, the mesh under
+// the ray through ScenePicker, the segment's box through FitObjectAtHit with the class's metadata
+// size as a prior). propose writes a box for every object candidate (ProposeObjects) into the
+// `proposals` list of annotations.json.
 #pragma once
 
 #include <Eigen/Core>
@@ -9,13 +11,21 @@
 
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/io/scene_layout.h"
+#include "scenelabel/segment/scene_segments.h"
 #include "scenelabel/studio/view_camera.h"
 
 namespace scenelabel {
 
-// The scene's up: +y for gravity-aligned phone captures (capture.json), else -y (the first
-// camera's OpenCV axes). `gravity_aligned` (may be null) tells which.
+// The scene's up as far as known without the mesh: +y for gravity-aligned phone captures
+// (capture.json); else the estimate in scene/up.json when there is one; else the first camera's
+// up (-y of its OpenCV axes, through trajectory.log). `gravity_aligned` (may be null) tells
+// whether it came from gravity.
 Eigen::Vector3d SceneUp(const SceneLayout& layout, bool* gravity_aligned = nullptr);
+
+// SceneUp, estimating it from the mesh's support planes (EstimateUp) and storing it in
+// scene/up.json (atomic) when the capture has no gravity and there is no estimate yet.
+Eigen::Vector3d EstimateSceneUp(const SceneLayout& layout, const SurfaceGraph& graph,
+                                const SceneSegments& segments);
 
 // The fitted box under `ray` in an integrated scene, with `class_id` (its metadata size, when
 // metadata.json has the class, is the prior). Throws InputError: no integrated mesh, a class the
@@ -23,5 +33,17 @@ Eigen::Vector3d SceneUp(const SceneLayout& layout, bool* gravity_aligned = nullp
 // support surface.
 BoxAnnotation FitInScene(const std::filesystem::path& scene, const ViewRay& ray,
                          std::optional<int> class_id);
+
+struct ProposeResult {
+  size_t proposals = 0;
+  std::filesystem::path annotations;
+};
+
+// Replaces the `proposals` of the scene's annotations.json (made when absent; boxes, keypoints,
+// rectangles and unknown fields kept; atomic, the previous file kept as .bak) with the scene's
+// object proposals scoring at least `min_score`, each with the class of metadata.json whose size
+// fits best (class 0 without metadata). Throws InputError: no integrated mesh, an unreadable
+// annotations.json or metadata.json.
+ProposeResult ProposeInScene(const std::filesystem::path& scene, double min_score);
 
 }  // namespace scenelabel

@@ -90,6 +90,17 @@ InputOutcome StudioInput::HandleKey(Key key, const KeyMods& mods) {
     case Key::kBackspace:
       out.status = controller_().DeleteSelected();
       break;
+    case Key::kTab: {
+      // The next (Shift: previous) proposal, and the view turns to it.
+      out.status = controller_().CycleProposal(mods.shift ? -1 : 1);
+      const Selection s = document_->selection();
+      if (s.kind == ItemKind::kProposal)
+        camera_->target = document_->annotations().proposals[s.index].box.box.center;
+      break;
+    }
+    case Key::kEnter:
+      out.status = controller_().AcceptSelectedProposal();
+      break;
     case Key::kF1:
       camera_->SetStandardView(StandardView::kTop);
       break;

@@ -30,6 +30,8 @@ enum class Key {
   kQ,  // with Ctrl
   kDelete,
   kBackspace,
+  kTab,
+  kEnter,
   kF1,
   kF2,
   kF3,

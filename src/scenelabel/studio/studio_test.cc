@@ -500,6 +500,77 @@ TEST(StudioInput, KeysAndGesturesDoWhatTheReadmeSays) {
   EXPECT_EQ(doc.UndoName(), "move box");
 }
 
+TEST(StudioInput, ProposalsAreCycledAcceptedAndRejectedByKeysAndUndone) {
+  TempScene scene;
+  Annotations start;
+  for (int i = 0; i < 3; ++i) {
+    ProposalAnnotation p;
+    p.box.class_id = 0;
+    p.box.box.center = Eigen::Vector3d(i, 0.1, 0);
+    p.box.box.dimensions = Eigen::Vector3d(0.3, 0.2, 0.25);
+    p.score = 0.9 - 0.3 * i;  // 0.9, 0.6, 0.3
+    start.proposals.push_back(p);
+  }
+  WriteAnnotations(scene.dir / "annotations.json", start);
+  std::vector<OrientedBox> truth;
+  ScenePicker picker(WorldMesh(&truth));
+  AnnotationDocument doc(scene.dir);
+  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+  ViewCamera camera;
+  ViewToggles toggles;
+  StudioInput input(&camera, &c, &doc, &toggles);
+  auto key = [&](Key k, KeyMods mods = {}) {
+    InputEvent e;
+    e.key = k;
+    e.mods = mods;
+    return input.Handle(e);
+  };
+  KeyMods shift;
+  shift.shift = true;
+  // Tab walks the proposals and turns the view to each; Shift+Tab walks back, wrapping.
+  key(Key::kTab);
+  EXPECT_EQ(doc.selection(), (Selection{ItemKind::kProposal, 0}));
+  key(Key::kTab);
+  EXPECT_EQ(doc.selection(), (Selection{ItemKind::kProposal, 1}));
+  EXPECT_NEAR(camera.target.x(), 1.0, 1e-12);
+  key(Key::kTab, shift);
+  key(Key::kTab, shift);
+  EXPECT_EQ(doc.selection(), (Selection{ItemKind::kProposal, 2}));
+  // Enter accepts it into the boxes with its class; a digit accepts with that class.
+  key(Key::kEnter);
+  ASSERT_EQ(doc.annotations().boxes.size(), 1u);
+  EXPECT_NEAR(doc.annotations().boxes[0].box.center.x(), 2.0, 1e-12);
+  EXPECT_EQ(doc.annotations().proposals.size(), 2u);
+  key(Key::kTab);
+  key(Key::k1);
+  ASSERT_EQ(doc.annotations().boxes.size(), 2u);
+  EXPECT_EQ(doc.annotations().boxes[1].class_id, 1);
+  // Del rejects; undo brings back each step.
+  key(Key::kTab);
+  key(Key::kDelete);
+  EXPECT_TRUE(doc.annotations().proposals.empty());
+  EXPECT_EQ(doc.annotations().boxes.size(), 2u);
+  key(Key::kZ, KeyMods{true, false, false});
+  EXPECT_EQ(doc.annotations().proposals.size(), 1u);
+  key(Key::kZ, KeyMods{true, false, false});
+  key(Key::kZ, KeyMods{true, false, false});
+  EXPECT_EQ(doc.annotations().proposals.size(), 3u);
+  EXPECT_TRUE(doc.annotations().boxes.empty());
+  // Accept all above a score: one edit.
+  EXPECT_NE(c.AcceptProposalsAbove(0.5).find("2"), std::string::npos);
+  EXPECT_EQ(doc.annotations().boxes.size(), 2u);
+  EXPECT_EQ(doc.annotations().proposals.size(), 1u);
+  doc.Undo();
+  EXPECT_EQ(doc.annotations().proposals.size(), 3u);
+  // Saved, the accepted boxes are labels and the rest stay proposals.
+  key(Key::kTab);
+  key(Key::kEnter);
+  doc.Save();
+  const Annotations saved = ReadAnnotations(scene.dir / "annotations.json");
+  EXPECT_EQ(saved.boxes.size(), 1u);
+  EXPECT_EQ(saved.proposals.size(), 2u);
+}
+
 TEST(FitOptions, DefaultsPassAndNonsenseIsNamed) {
   FitOptions o;
   EXPECT_NO_THROW(o.Validate());

@@ -9,6 +9,7 @@
 #include <imgui_impl_opengl3.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -68,6 +69,11 @@ Key KeyFromGlfw(int key) {
       return Key::kDelete;
     case GLFW_KEY_BACKSPACE:
       return Key::kBackspace;
+    case GLFW_KEY_TAB:
+      return Key::kTab;
+    case GLFW_KEY_ENTER:
+    case GLFW_KEY_KP_ENTER:
+      return Key::kEnter;
     case GLFW_KEY_F1:
       return Key::kF1;
     case GLFW_KEY_F2:
@@ -146,6 +152,12 @@ struct LineBatch {
     for (const Eigen::Vector3d& p : {a, b})
       data.insert(data.end(), {float(p.x()), float(p.y()), float(p.z()), c.x(), c.y(), c.z()});
   }
+  // A box's twelve edges.
+  void AddBox(const std::array<Eigen::Vector3d, 8>& corners, const Eigen::Vector3f& c) {
+    for (int p = 0; p < 8; ++p)
+      for (int bit = 0; bit < 3; ++bit)
+        if (!(p & (1 << bit))) Add(corners[p], corners[p | (1 << bit)], c);
+  }
 };
 
 Eigen::Vector3f ClassRgb(int class_id) {
@@ -178,9 +190,12 @@ class StudioWindow {
     mesh_vertices_ = mesh.vertices.size();
     mesh_triangles_ = mesh.triangles.size();
     scene_mesh_ = std::move(mesh);
-    // The picking index (Embree BVH, adjacency) is built while the window opens and draws.
+    // The picking index (Embree BVH, adjacency) and the scene segmentation (the fit's, and the
+    // support planes up is estimated from) are built while the window opens and draws.
     picker_future_ = std::async(std::launch::async, [copy = scene_mesh_]() mutable {
-      return std::make_unique<ScenePicker>(std::move(copy));
+      auto picker = std::make_unique<ScenePicker>(std::move(copy));
+      picker->Segments();
+      return picker;
     });
     camera_.SetUp(up_);
     camera_.FitTo(bounds_);
@@ -325,8 +340,15 @@ class StudioWindow {
   StudioController& Controller() {
     if (!controller_) {
       picker_ = picker_future_.get();
+      // Without gravity, up comes from the support planes (stored in scene/up.json); boxes then
+      // stand upright along it.
+      if (!gravity_aligned_) {
+        up_ = EstimateSceneUp(layout_, picker_->Graph(), picker_->Segments());
+        camera_.SetUp(up_);
+      }
+      const bool upright = gravity_aligned_ || fs::exists(layout_.Up());
       controller_ =
-          std::make_unique<StudioController>(document_.get(), picker_.get(), up_, gravity_aligned_);
+          std::make_unique<StudioController>(document_.get(), picker_.get(), up_, upright);
     }
     return *controller_;
   }
@@ -372,6 +394,15 @@ class StudioWindow {
     glEnable(GL_PROGRAM_POINT_SIZE);
   }
 
+  // Proposals: grey, the selected one white, until accepted or rejected.
+  static void AddProposalLines(const Annotations& a, const Selection& sel, LineBatch* lines) {
+    for (size_t i = 0; i < a.proposals.size(); ++i) {
+      const bool selected = sel.kind == ItemKind::kProposal && sel.index == static_cast<int>(i);
+      lines->AddBox(a.proposals[i].box.box.Corners(),
+                    selected ? Eigen::Vector3f(1, 1, 1) : Eigen::Vector3f(0.55f, 0.55f, 0.6f));
+    }
+  }
+
   void DrawScene() {
     int fw = 0, fh = 0;
     glfwGetFramebufferSize(window_, &fw, &fh);
@@ -407,12 +438,9 @@ class StudioWindow {
           selected ? Eigen::Vector3f(1, 1, 0.2f) : ClassRgb(a.boxes[i].class_id);
       const bool dragged = controller_ && controller_->dragging() &&
                            controller_->dragged_index() == static_cast<int>(i);
-      const auto corners =
-          dragged ? controller_->dragged_box().Corners() : a.boxes[i].box.Corners();
-      for (int p = 0; p < 8; ++p)
-        for (int bit = 0; bit < 3; ++bit)
-          if (!(p & (1 << bit))) lines.Add(corners[p], corners[p | (1 << bit)], c);
+      lines.AddBox(dragged ? controller_->dragged_box().Corners() : a.boxes[i].box.Corners(), c);
     }
+    AddProposalLines(a, sel, &lines);
     for (size_t i = 0; i < a.rectangles.size(); ++i) {
       const RectangleAnnotation& r = a.rectangles[i];
       Eigen::Vector3d q[4];
@@ -515,6 +543,7 @@ class StudioWindow {
     ImGui::Text("%zu triangles, %zu boxes", mesh_triangles_, a.boxes.size());
     ToolsAndClasses();
     AnnotationList();
+    ProposalList();
     if (document_->selection().kind == ItemKind::kBox) SelectedBoxEditor();
     ImGui::Separator();
     if (ImGui::Button("Undo") && document_->CanUndo()) document_->Undo();
@@ -583,6 +612,29 @@ class StudioWindow {
               label.c_str(),
               document_->selection() == Selection{ItemKind::kRectangle, static_cast<int>(i)}))
         document_->Select({ItemKind::kRectangle, static_cast<int>(i)});
+    }
+  }
+
+  // The proposals of `scenelabel propose`: select one (Tab), accept all above a score.
+  void ProposalList() {
+    const Annotations& a = document_->annotations();
+    if (a.proposals.empty()) return;
+    ImGui::Separator();
+    ImGui::Text("Proposals (Tab, Enter accept, digit: accept as, Del reject)");
+    ImGui::SliderFloat("score", &accept_score_, 0.0f, 1.0f, "%.2f");
+    if (ImGui::Button("Accept all above score"))
+      status_ = Controller().AcceptProposalsAbove(accept_score_);
+    for (size_t i = 0; i < a.proposals.size(); ++i) {
+      const ProposalAnnotation& p = a.proposals[i];
+      char score[16];
+      std::snprintf(score, sizeof score, "%.2f", p.score);
+      const std::string label = "proposal " + std::to_string(i) + ": " +
+                                document_->ClassName(p.box.class_id) + " " + score;
+      const Selection item{ItemKind::kProposal, static_cast<int>(i)};
+      if (ImGui::Selectable(label.c_str(), document_->selection() == item)) {
+        document_->Select(item);
+        camera_.target = p.box.box.center;
+      }
     }
   }
 
@@ -804,6 +856,7 @@ class StudioWindow {
   int frame_ms_count_ = 0;
   Eigen::AlignedBox3d bounds_;
   bool gravity_aligned_ = false;
+  float accept_score_ = 0.5f;  // the proposals panel's "accept all above score"
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitY();
   std::vector<Rigid3d> poses_;
   std::vector<FrameRecord> records_;

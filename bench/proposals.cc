@@ -1,0 +1,115 @@
+// Benchmark of `scenelabel propose` (ProposeObjects): on integrated scenes with ground truth, the
+// proposals are matched to the annotated objects' true boxes (greedily, best 3D IoU first, at
+// 3D IoU >= 0.5). Recall: matched objects over objects. A proposal that matches none of them but
+// overlaps furniture the benchmark placed (ground_truth/distractors.json, 3D IoU >= 0.3) is
+// counted apart; any other unmatched proposal is a false positive, and precision is matched over
+// matched + false positives. Class: the share of matched proposals whose class is the object's.
+// Usage: proposals <scene>...
+#include "scenelabel/segment/proposals.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "scenelabel/io/annotations.h"
+#include "scenelabel/io/ply_io.h"
+#include "scenelabel/io/scene_layout.h"
+#include "scenelabel/studio/scene_fit.h"
+
+using namespace scenelabel;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Counts {
+  int objects = 0, proposals = 0, matched = 0, furniture = 0, false_positives = 0, right_class = 0;
+  void Add(const Counts& o) {
+    objects += o.objects;
+    proposals += o.proposals;
+    matched += o.matched;
+    furniture += o.furniture;
+    false_positives += o.false_positives;
+    right_class += o.right_class;
+  }
+};
+
+Counts EvaluateScene(const fs::path& scene) {
+  const SceneLayout layout(scene);
+  const Mesh mesh = ReadMesh(layout.IntegratedMesh());
+  const SurfaceGraph graph = BuildSurfaceGraph(mesh);
+  const SceneSegments segments = SegmentScene(graph);
+  const DatasetMetadata metadata = ReadMetadata(layout.FindMetadata());
+  std::vector<Eigen::Vector3d> sizes;
+  for (const ClassInfo& c : metadata.classes) sizes.push_back(c.size);
+  const Eigen::Vector3d up = SceneUp(layout);
+  const std::vector<Proposal> proposals = ProposeObjects(graph, segments, up, sizes);
+  const Annotations truth = ReadAnnotations(layout.GroundTruth().Boxes());
+  const fs::path distractor_file = layout.GroundTruth().Distractors();
+  const Annotations furniture =
+      fs::exists(distractor_file) ? ReadAnnotations(distractor_file) : Annotations();
+  Counts c;
+  c.objects = static_cast<int>(truth.boxes.size());
+  c.proposals = static_cast<int>(proposals.size());
+  std::vector<char> object_taken(truth.boxes.size(), 0), proposal_taken(proposals.size(), 0);
+  // Greedy matching, best pair first.
+  while (true) {
+    double best = 0.5;
+    int bo = -1, bp = -1;
+    for (size_t o = 0; o < truth.boxes.size(); ++o)
+      for (size_t p = 0; p < proposals.size(); ++p) {
+        if (object_taken[o] || proposal_taken[p]) continue;
+        const double iou = UprightBoxIou(proposals[p].box, truth.boxes[o].box, up);
+        if (iou >= best) {
+          best = iou;
+          bo = static_cast<int>(o);
+          bp = static_cast<int>(p);
+        }
+      }
+    if (bo < 0) break;
+    object_taken[bo] = proposal_taken[bp] = 1;
+    ++c.matched;
+    const int cls = proposals[bp].class_index;
+    if (cls >= 0 && metadata.classes[cls].class_id == truth.boxes[bo].class_id) ++c.right_class;
+  }
+  for (size_t p = 0; p < proposals.size(); ++p) {
+    if (proposal_taken[p]) continue;
+    bool on_furniture = false;
+    for (const BoxAnnotation& f : furniture.boxes)
+      on_furniture = on_furniture || UprightBoxIou(proposals[p].box, f.box, up) >= 0.3;
+    (on_furniture ? c.furniture : c.false_positives) += 1;
+  }
+  return c;
+}
+
+void PrintRow(const std::string& name, const Counts& c) {
+  const double recall = c.objects ? double(c.matched) / c.objects : 0.0;
+  const int judged = c.matched + c.false_positives;
+  const double precision = judged ? double(c.matched) / judged : 0.0;
+  const double cls = c.matched ? double(c.right_class) / c.matched : 0.0;
+  std::printf("| %s | %d | %d | %d | %d | %d | %.2f | %.2f | %.2f |\n", name.c_str(), c.objects,
+              c.proposals, c.matched, c.furniture, c.false_positives, recall, precision, cls);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: proposals <integrated scene with ground truth>...\n");
+    return 2;
+  }
+  std::printf(
+      "| scene | objects | proposals | matched | on furniture | false positives | recall | "
+      "precision | class right |\n|---|---|---|---|---|---|---|---|---|\n");
+  Counts all;
+  for (int a = 1; a < argc; ++a) {
+    const Counts c = EvaluateScene(argv[a]);
+    fs::path p = fs::path(argv[a]).lexically_normal();
+    if (p.filename().empty()) p = p.parent_path();
+    std::string name = p.parent_path().parent_path().filename().string();
+    PrintRow(name.empty() ? p.string() : name, c);
+    all.Add(c);
+  }
+  PrintRow("**all**", all);
+  return 0;
+}

@@ -1,0 +1,170 @@
+#include "scenelabel/segment/proposals.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "scenelabel/util/error.h"
+
+namespace scenelabel {
+namespace {
+
+using Polygon = std::vector<Eigen::Vector2d>;
+
+// Twice the signed area (counter-clockwise positive).
+double SignedArea2(const Polygon& p) {
+  double a = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Eigen::Vector2d& u = p[i];
+    const Eigen::Vector2d& v = p[(i + 1) % p.size()];
+    a += u.x() * v.y() - v.x() * u.y();
+  }
+  return a;
+}
+
+// Clips convex `subject` by convex counter-clockwise `clip` (Sutherland-Hodgman).
+Polygon ClipConvex(Polygon subject, const Polygon& clip) {
+  for (size_t e = 0; e < clip.size() && !subject.empty(); ++e) {
+    const Eigen::Vector2d& a = clip[e];
+    const Eigen::Vector2d& b = clip[(e + 1) % clip.size()];
+    auto inside = [&](const Eigen::Vector2d& p) {
+      return (b.x() - a.x()) * (p.y() - a.y()) - (b.y() - a.y()) * (p.x() - a.x()) >= 0;
+    };
+    Polygon out;
+    for (size_t i = 0; i < subject.size(); ++i) {
+      const Eigen::Vector2d p = subject[i], q = subject[(i + 1) % subject.size()];
+      const bool p_in = inside(p), q_in = inside(q);
+      if (p_in) out.push_back(p);
+      if (p_in != q_in) {
+        const Eigen::Vector2d d = q - p, edge = b - a;
+        const double denom = edge.x() * d.y() - edge.y() * d.x();
+        if (std::abs(denom) > 1e-15) {
+          const double t = (edge.y() * (p.x() - a.x()) - edge.x() * (p.y() - a.y())) / denom;
+          out.push_back(p + t * d);
+        }
+      }
+    }
+    subject = std::move(out);
+  }
+  return subject;
+}
+
+struct Upright {
+  Polygon footprint;  // counter-clockwise
+  double low = 0, high = 0;
+};
+
+std::optional<Upright> AsUpright(const OrientedBox& box, const Eigen::Vector3d& up) {
+  if (std::abs((box.rotation * Eigen::Vector3d::UnitY()).dot(up)) < 0.999) return std::nullopt;
+  const Eigen::Vector3d gx = up.unitOrthogonal(), gz = gx.cross(up);
+  Upright u;
+  const double h = up.dot(box.center);
+  u.low = h - box.dimensions.y() / 2;
+  u.high = h + box.dimensions.y() / 2;
+  const Eigen::Vector3d ax = box.rotation * Eigen::Vector3d::UnitX() * (box.dimensions.x() / 2);
+  const Eigen::Vector3d az = box.rotation * Eigen::Vector3d::UnitZ() * (box.dimensions.z() / 2);
+  for (const auto& [sx, sz] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
+    const Eigen::Vector3d c = box.center + sx * ax + sz * az;
+    u.footprint.emplace_back(gx.dot(c), gz.dot(c));
+  }
+  if (SignedArea2(u.footprint) < 0) std::reverse(u.footprint.begin(), u.footprint.end());
+  return u;
+}
+
+// The volume two upright boxes share.
+double SharedVolume(const OrientedBox& a, const OrientedBox& b, const Eigen::Vector3d& up) {
+  const auto ua = AsUpright(a, up), ub = AsUpright(b, up);
+  if (!ua || !ub) return 0.0;
+  const double height = std::min(ua->high, ub->high) - std::max(ua->low, ub->low);
+  if (height <= 0) return 0.0;
+  const Polygon shared = ClipConvex(ua->footprint, ub->footprint);
+  return shared.size() < 3 ? 0.0 : std::abs(SignedArea2(shared)) / 2 * height;
+}
+
+// Every segment at the levels asked for, once, that is large enough.
+std::vector<int> CandidateNodes(const SceneSegments& segments, const ProposalOptions& o) {
+  std::vector<char> seen(segments.nodes.size(), 0);
+  std::vector<int> out;
+  for (const double level : o.levels)
+    for (int t = 0; t < static_cast<int>(segments.support.size()); ++t) {
+      const int node = segments.NodeAt(t, level);
+      if (node < 0 || seen[node]) continue;
+      seen[node] = 1;
+      if (segments.nodes[node].area >= o.min_area_m2) out.push_back(node);
+    }
+  return out;
+}
+
+// Best score first; a candidate overlapping a kept one, or mostly inside one, or holding most of
+// one (two objects fused into one segment), goes.
+std::vector<Proposal> SuppressOverlaps(std::vector<Proposal> all, const Eigen::Vector3d& up,
+                                       const ProposalOptions& o) {
+  std::stable_sort(all.begin(), all.end(),
+                   [](const Proposal& a, const Proposal& b) { return a.score > b.score; });
+  std::vector<Proposal> kept;
+  for (const Proposal& p : all) {
+    bool overlaps = false;
+    for (const Proposal& k : kept) {
+      const double shared = SharedVolume(p.box, k.box, up);
+      const double smaller = std::min(p.box.Volume(), k.box.Volume());
+      const double iou = shared / (p.box.Volume() + k.box.Volume() - shared);
+      if (iou > o.max_iou || shared > o.max_inside_fraction * smaller) {
+        overlaps = true;
+        break;
+      }
+    }
+    if (!overlaps) kept.push_back(p);
+  }
+  return kept;
+}
+
+}  // namespace
+
+void ProposalOptions::Validate() const {
+  if (levels.empty()) throw OptionError("levels", "at least one merge level");
+  for (double l : levels)
+    if (!(l >= 0 && l <= 1000)) throw OptionError("levels", "levels in 0..1000");
+  if (!(min_area_m2 >= 0 && min_area_m2 <= 100)) throw OptionError("min_area_m2", "m^2 in 0..100");
+  if (!(min_size_m >= 0 && min_size_m < max_size_m))
+    throw OptionError("min_size_m", "metres in [0, max_size_m)");
+  if (!(max_size_m > 0 && max_size_m <= 100)) throw OptionError("max_size_m", "metres in (0, 100]");
+  if (!(max_iou >= 0 && max_iou <= 1)) throw OptionError("max_iou", "a fraction in 0..1");
+  if (!(max_inside_fraction >= 0 && max_inside_fraction <= 1))
+    throw OptionError("max_inside_fraction", "a fraction in 0..1");
+  if (!(min_score >= 0 && min_score <= 1)) throw OptionError("min_score", "a score in 0..1");
+  fit.Validate();
+}
+
+std::vector<Proposal> ProposeObjects(const SurfaceGraph& graph, const SceneSegments& segments,
+                                     const Eigen::Vector3d& up,
+                                     const std::vector<Eigen::Vector3d>& class_sizes,
+                                     const ProposalOptions& options) {
+  options.Validate();
+  std::vector<Proposal> all;
+  for (const int node : CandidateNodes(segments, options)) {
+    const SegmentFit fit = FitNode(graph, segments, node, up, options.fit);
+    const double largest = fit.box.dimensions.maxCoeff();
+    if (!fit.on_support || largest < options.min_size_m || largest > options.max_size_m) continue;
+    Proposal p;
+    p.box = fit.box;
+    p.node = node;
+    double mismatch = 0;
+    for (size_t c = 0; c < class_sizes.size(); ++c) {
+      const double m = SizeMismatch(fit.box.dimensions, class_sizes[c]);
+      if (p.class_index < 0 || m < mismatch) {
+        p.class_index = static_cast<int>(c);
+        mismatch = m;
+      }
+    }
+    p.score = std::exp(-(mismatch + options.fit.level_weight * segments.nodes[node].level));
+    if (p.score >= options.min_score) all.push_back(p);
+  }
+  return SuppressOverlaps(std::move(all), up, options);
+}
+
+double UprightBoxIou(const OrientedBox& a, const OrientedBox& b, const Eigen::Vector3d& up) {
+  const double shared = SharedVolume(a, b, up);
+  const double uni = a.Volume() + b.Volume() - shared;
+  return uni > 0 ? shared / uni : 0.0;
+}
+
+}  // namespace scenelabel

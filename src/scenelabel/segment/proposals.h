@@ -1,0 +1,49 @@
+// Automatic object proposals: a box for every object candidate standing on a support, from the
+// scene segmentation (scene_segments.h), each with the class whose size fits it best and a score.
+// The candidates are the segments at a few merge levels; each is boxed as the fit boxes it
+// (FitNode), must stand on a support and be of an object's size, and scores
+// exp(-(size mismatch to its best class + level_weight * level)). Best first, a candidate is
+// dropped when it overlaps one already kept (3D IoU, or most of it inside a kept one: a part of
+// that object).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "scenelabel/geometry/oriented_box.h"
+#include "scenelabel/segment/segment_fit.h"
+
+namespace scenelabel {
+
+struct ProposalOptions {
+  std::vector<double> levels = {0.5, 1.0, 2.0, 4.0, 8.0};
+  double min_area_m2 = 0.002;  // of a candidate's surface
+  double min_size_m = 0.03;    // its box's largest extent
+  double max_size_m = 2.0;
+  double max_iou = 0.3;              // overlap with a kept proposal that drops a candidate
+  double max_inside_fraction = 0.6;  // of the candidate's volume inside a kept one
+  double min_score = 0.15;
+  SegmentFitOptions fit;
+
+  void Validate() const;  // throws OptionError naming the field
+};
+
+struct Proposal {
+  OrientedBox box;
+  int class_index = -1;  // into the class sizes given; -1 when none were
+  double score = 0.0;
+  int node = -1;  // the segment
+};
+
+// `class_sizes`: box-frame extents per class (metadata.json); empty proposes without classes
+// (score from the level alone). Best score first.
+std::vector<Proposal> ProposeObjects(const SurfaceGraph& graph, const SceneSegments& segments,
+                                     const Eigen::Vector3d& up,
+                                     const std::vector<Eigen::Vector3d>& class_sizes,
+                                     const ProposalOptions& options = {});
+
+// 3D IoU of two boxes upright about the same `up` (their footprints' polygon intersection times
+// the overlap of their height ranges); 0 when either is not upright.
+double UprightBoxIou(const OrientedBox& a, const OrientedBox& b, const Eigen::Vector3d& up);
+
+}  // namespace scenelabel
