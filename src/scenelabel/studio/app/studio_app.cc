@@ -620,7 +620,7 @@ class StudioWindow {
     const Annotations& a = document_->annotations();
     if (a.proposals.empty()) return;
     ImGui::Separator();
-    ImGui::Text("Proposals (Tab, Enter accept, digit: accept as, Del reject)");
+    ImGui::Text("Proposals (Tab, Enter, digit, Del)");
     ImGui::SliderFloat("score", &accept_score_, 0.0f, 1.0f, "%.2f");
     if (ImGui::Button("Accept all above score"))
       status_ = Controller().AcceptProposalsAbove(accept_score_);
