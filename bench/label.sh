@@ -22,8 +22,9 @@ rm -rf "$DS"
 R="$DS/refined/$(basename "$CAP")"
 O="$DS/odometry/$(basename "$CAP")"
 F="$DS/fine-mesh/$(basename "$CAP")"
-"$BIN" integrate "$R" -q
-"$BIN" integrate "$O" --skip-mapping -q
+# Accuracy on the 1 cm mesh the figures were first measured on (the automatic size picks 8.6 mm).
+"$BIN" integrate "$R" --voxel-size 0.01 -q
+"$BIN" integrate "$O" --skip-mapping --voxel-size 0.01 -q
 # Speed: a mesh of about 1M triangles (7 mm voxels).
 "$BIN" integrate "$F" --voxel-size 0.007 -q
 

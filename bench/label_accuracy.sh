@@ -41,7 +41,9 @@ run_seed() {  # seed -> $OUT/s<seed>/{ours-refined,paper-refined,ours-true,paper
   local t_synth=$((SECONDS - t0))
   "$BIN" import "$cap" --out "$dir/ds" -q
   t0=$SECONDS
-  "$BIN" integrate "$scene" -q
+  # Pinned at 1 cm, the mesh these figures were first measured on (the automatic size picks
+  # 9.5 mm on these scenes), so that runs before and after compare.
+  "$BIN" integrate "$scene" --voxel-size 0.01 -q
   local t_integrate=$((SECONDS - t0))
   "$BIN" eval trajectory "$scene" "$scene/ground_truth/frames.csv" --json > "$dir/trajectory.json"
   t0=$SECONDS
@@ -58,7 +60,7 @@ run_seed() {  # seed -> $OUT/s<seed>/{ours-refined,paper-refined,ours-true,paper
   cp -al "$scene" "$truth"
   rm -rf "$truth/scene" "$truth/labels" "$truth/frames.csv"
   cp "$truth/ground_truth/frames.csv" "$truth/frames.csv"
-  "$BIN" integrate "$truth" --skip-mapping -q
+  "$BIN" integrate "$truth" --skip-mapping --voxel-size 0.01 -q
   "$BIN" label "$truth" --every "$EVERY" -q
   "$BIN" eval labels "$truth" --json > "$dir/ours-true.json"
   "$BASELINE" "$truth" "$dir/paper-true.ply" --depth-resolution > /dev/null

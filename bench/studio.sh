@@ -14,7 +14,7 @@ for seed in 21 5; do
   if [ ! -f "$CAP/rgb.mp4" ]; then "$BIN" synth "$CAP" --seed $seed --frames 200 -q --force; fi
   rm -rf "$OUT/dataset-studio-$seed"
   "$BIN" import "$CAP" --out "$OUT/dataset-studio-$seed" -q
-  "$BIN" integrate "$OUT/dataset-studio-$seed" -q
+  "$BIN" integrate "$OUT/dataset-studio-$seed" --voxel-size 0.01 -q
   SCENES+=("$OUT/dataset-studio-$seed/capture-studio-$seed")
 done
 FIT_TABLE=$("$FIT" "${SCENES[@]}")

@@ -5,9 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "scenelabel/io/annotations.h"
+#include "scenelabel/io/json_util.h"
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/scene_layout.h"
@@ -157,6 +159,49 @@ TEST(ProposeE2E, ProposalsFindTheObjectsBesideTheBoxesAndBadInputChangesNothing)
     EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
   }
   EXPECT_EQ(ReadTextFile(scene / "annotations.json"), kept);
+}
+
+// A close-range scan without gravity (TUM fr1/desk, 9 frames, tracked from scratch, voxels from
+// its depth: 4.3 mm): up from the desk within 5 degrees of the desk's normal, and a fit on the
+// mouse within 30 % of its size on every side. Both were measured on frame 0's depth (the scene's
+// world is that camera): the desk's normal by a plane fit (RANSAC, 5 mm inliers, then least
+// squares) over the lower half of the image, the mouse as the pixels 8-10 mm or more above the
+// desk, connected to the clicked one, 12.2 x 5.15 x 3.7 cm.
+TEST(FitE2E, TumDeskUpFromTheDeskAndAFitOnTheMouse) {
+  SL_REQUIRE_SHARED_DATA("tum-fr1desk-9frames");
+  TempDir dir;
+  const fs::path capture = testing::SharedRealDataDir() / "tum-fr1desk-9frames";
+  CliResult r =
+      RunCli({"import", capture.string(), "--out", (dir / "ds").string(), "--no-poses", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path scene = dir / "ds" / capture.filename();
+  r = RunCli({"integrate", scene.string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Through the mouse's pixel (87, 285) from camera 0 (fx 517.3, fy 516.5, cx 318.6, cy 255.3).
+  r = RunCli({"fit", scene.string(), "--ray", "0,0,0,-0.44757,0.05750,1"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<double> u = RequireNumbers(ReadJsonFile(SceneLayout(scene).Up()).at("up"), 3,
+                                               "up", SceneLayout(scene).Up());
+  const Eigen::Vector3d up = Eigen::Vector3d(u[0], u[1], u[2]).normalized();
+  const Eigen::Vector3d desk = Eigen::Vector3d(-0.0278, -0.6893, -0.7239).normalized();
+  EXPECT_LT(std::acos(std::min(1.0, up.dot(desk))) * 180 / M_PI, 5.0);
+  nlohmann::json doc = {{"bounding_boxes", nlohmann::json::array({nlohmann::json::parse(r.out)})}};
+  const OrientedBox box = ParseAnnotations(doc, "fit output").boxes[0].box;
+  double height = 0;
+  std::vector<double> across;
+  for (int a = 0; a < 3; ++a) {
+    const double along_up = std::abs((box.rotation * Eigen::Vector3d::Unit(a)).dot(up));
+    if (along_up > 0.99) height = box.dimensions[a];
+    if (along_up < 0.01) across.push_back(box.dimensions[a]);
+  }
+  ASSERT_EQ(across.size(), 2u) << "the box stands upright along up: " << r.out;
+  std::sort(across.begin(), across.end());
+  EXPECT_NEAR(across[1], 0.122, 0.3 * 0.122) << r.out;
+  EXPECT_NEAR(across[0], 0.0515, 0.3 * 0.0515) << r.out;
+  EXPECT_NEAR(height, 0.037, 0.3 * 0.037) << r.out;
+  std::printf("TUM fr1/desk: up %.1f deg from the desk; mouse %.1f x %.1f x %.1f cm\n",
+              std::acos(std::min(1.0, up.dot(desk))) * 180 / M_PI, 100 * across[1], 100 * across[0],
+              100 * height);
 }
 
 }  // namespace

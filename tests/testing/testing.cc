@@ -180,7 +180,7 @@ std::string MakeSynthScene(const fs::path& dir, int seed, int frames,
       {"synth", "@DIR@/cap", "--seed", std::to_string(seed), "--frames", std::to_string(frames),
        "--width", "320", "--height", "240", "-q"},
       {"import", "@DIR@/cap", "--out", "@DIR@/ds", "-q"},
-      {"integrate", "@DIR@/ds", "-q"}};
+      {"integrate", "@DIR@/ds", "--voxel-size", "0.01", "-q"}};
   for (std::vector<std::string> args : extra) {
     args.push_back("@DIR@/ds");
     runs.push_back(args);

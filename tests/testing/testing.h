@@ -59,8 +59,8 @@ std::string RunCliCached(const std::filesystem::path& dir,
                          const std::vector<std::vector<std::string>>& runs);
 
 // `synth` a small capture (320x240 colour, default depth) into <dir>/cap, import it into <dir>/ds
-// and integrate it; `extra` commands run after, each with <dir>/ds appended (RunCliCached).
-// Returns the stderr of the runs that failed; the scene is <dir>/ds/cap.
+// and integrate it at 1 cm voxels; `extra` commands run after, each with <dir>/ds appended
+// (RunCliCached). Returns the stderr of the runs that failed; the scene is <dir>/ds/cap.
 std::string MakeSynthScene(const std::filesystem::path& dir, int seed, int frames,
                            const std::vector<std::vector<std::string>>& extra = {});
 

@@ -40,8 +40,9 @@ void AddIntegrateCommand(CLI::App& app) {
   cmd->add_option("--keyframe-distance", o.mapping.keyframe_translation_m,
                   "New keyframe after this many metres")
       ->capture_default_str();
-  cmd->add_option("--voxel-size", o.tsdf.voxel_size, "TSDF voxel size, metres")
-      ->capture_default_str();
+  CLI::Option* voxel = cmd->add_option(
+      "--voxel-size", o.tsdf.voxel_size,
+      "TSDF voxel size, metres (default: 0.5 % of the median depth, clamped to 0.003..0.01)");
   cmd->add_option("--truncation", o.tsdf.truncation_voxels, "TSDF truncation, voxels")
       ->capture_default_str();
   cmd->add_option("--max-depth", o.tsdf.max_depth, "Ignore depth beyond this, metres")
@@ -61,8 +62,9 @@ void AddIntegrateCommand(CLI::App& app) {
   cmd->add_option("--fuse-every", o.fuse_every, "Fuse every N-th frame (poses are kept for all)")
       ->capture_default_str();
   cmd->add_flag("!--no-cloud", o.write_cloud, "Do not write scene/cloud.ply");
-  cmd->callback([args]() {
+  cmd->callback([args, voxel]() {
     IntegrateOptions options = args->options;
+    options.voxel_size_from_depth = voxel->count() == 0;
     try {
       options.mapping.mode = args->skip_mapping ? PoseMode::kKeep : ParsePoseMode(args->poses);
     } catch (const OptionError& e) {
@@ -83,9 +85,9 @@ void AddIntegrateCommand(CLI::App& app) {
         char line[512];
         std::snprintf(line, sizeof(line),
                       "integrated %s: %d/%d frames fused, poses %s (%d keyframes, %d loop "
-                      "closures), mesh %zu vertices %zu triangles in %.1f s",
+                      "closures), %.1f mm voxels, mesh %zu vertices %zu triangles in %.1f s",
                       scene.string().c_str(), r.fused, r.frames, r.mode.c_str(), r.keyframes,
-                      r.loops_accepted, r.vertices, r.triangles, r.seconds);
+                      r.loops_accepted, r.voxel_size * 1000, r.vertices, r.triangles, r.seconds);
         LogInfo(line);
       }
     }

@@ -2,7 +2,10 @@
 
 #include <tbb/parallel_pipeline.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "scenelabel/io/ply_io.h"
@@ -23,6 +26,31 @@ void IntegrateOptions::Validate() const {
   ValidateNested("mapping", [this] { mapping.Validate(); });
   if (!(min_weight >= 1.0f)) throw OptionError("min_weight", "a number >= 1");
   if (fuse_every < 1) throw OptionError("fuse_every", "an integer >= 1");
+}
+
+double VoxelSizeForDepth(double median_depth_m, double depth_focal_px) {
+  double size = 0.005 * median_depth_m;
+  if (depth_focal_px > 0) size = std::min(size, 2.0 * median_depth_m / depth_focal_px);
+  return std::clamp(size, 0.003, 0.01);
+}
+
+double MedianSceneDepth(const SceneFrames& frames, int max_frames) {
+  const int n = frames.size();
+  const int m = std::min(n, std::max(1, max_frames));
+  std::vector<float> depths;
+  for (int k = 0; k < m; ++k) {
+    const int i = m == 1 ? 0 : static_cast<int>(std::lround(k * (n - 1.0) / (m - 1.0)));
+    const cv::Mat depth = frames.LoadDepth(i);
+    for (int row = 0; row < depth.rows; row += 4) {
+      const float* d = depth.ptr<float>(row);
+      for (int col = 0; col < depth.cols; col += 4)
+        if (d[col] > 0.0f) depths.push_back(d[col]);
+    }
+  }
+  if (depths.empty()) return 0.0;
+  const auto mid = depths.begin() + static_cast<std::ptrdiff_t>(depths.size() / 2);
+  std::nth_element(depths.begin(), mid, depths.end());
+  return *mid;
 }
 
 namespace {
@@ -247,9 +275,16 @@ nlohmann::json PosesReport(const SceneFrames& frames, const MappingResult& mappi
 }
 
 nlohmann::json FusionReport(const SceneFrames& frames, const IntegrateOptions& options,
-                            const Fusion& fusion, const TsdfVolume& volume) {
+                            const Fusion& fusion, const TsdfVolume& volume, double median_depth) {
+  nlohmann::json voxel_source = "given";
+  if (options.voxel_size_from_depth)
+    voxel_source = {{"median_depth_m", median_depth},
+                    {"fraction", 0.005},
+                    {"depth_pixels", 2},
+                    {"depth_focal_px", frames.depth_camera().fx}};
   return {
       {"voxel_size_m", options.tsdf.voxel_size},
+      {"voxel_size_from", voxel_source},
       {"truncation_m", options.tsdf.voxel_size * options.tsdf.truncation_voxels},
       {"max_depth_m", options.tsdf.max_depth},
       {"min_weight", options.min_weight},
@@ -283,8 +318,9 @@ void WriteReconOutputs(const ReconLayout& out, const MappingResult& mapping, con
 
 }  // namespace
 
-IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& options) {
-  options.Validate();
+IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& given) {
+  given.Validate();
+  IntegrateOptions options = given;
   const auto t_start = Clock::now();
   FrameLoadOptions load_options = options.frames;
   load_options.min_depth = options.tsdf.min_depth;
@@ -296,6 +332,17 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
   LogInfo(scene.string() + ": " + std::to_string(frames.size()) + " frames, " +
           (frames.has_color() ? "colour" : "depth only") + ", poses from " +
           PoseSourceName(frames.info().pose_source));
+
+  double median_depth = 0.0;
+  if (options.voxel_size_from_depth) {
+    median_depth = MedianSceneDepth(frames);
+    if (median_depth > 0.0)
+      options.tsdf.voxel_size = VoxelSizeForDepth(median_depth, frames.depth_camera().fx);
+    char line[160];
+    std::snprintf(line, sizeof(line), "%s: voxel size %.1f mm from the median depth %.2f m",
+                  scene.string().c_str(), options.tsdf.voxel_size * 1000, median_depth);
+    LogInfo(line);
+  }
 
   double seconds_poses = 0, seconds_mesh = 0;
   const MappingResult mapping = EstimateScenePoses(frames, mapping_options, &seconds_poses);
@@ -311,22 +358,23 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
   const ReconLayout out(staged.path());
   WriteReconOutputs(out, mapping, mesh, options.write_cloud);
   int num_dropped = 0;
-  const nlohmann::json report = {{"version", 1},
-                                 {"frames", FramesReport(frames, fusion, &num_dropped)},
-                                 {"poses", PosesReport(frames, mapping)},
-                                 {"fusion", FusionReport(frames, options, fusion, volume)},
-                                 {"mesh", MeshReport(mesh, clean)},
-                                 {"per_frame", PerFrameReport(frames, mapping, fusion)},
-                                 {"seconds",
-                                  {{"load", mapping.seconds_load},
-                                   {"tracking", mapping.seconds_tracking},
-                                   {"registration", mapping.seconds_registration},
-                                   {"pose_graph", mapping.seconds_graph},
-                                   {"poses", seconds_poses},
-                                   {"fusion", fusion.seconds},
-                                   {"mesh", seconds_mesh},
-                                   {"write", Since(t_write)},
-                                   {"total", Since(t_start)}}}};
+  const nlohmann::json report = {
+      {"version", 1},
+      {"frames", FramesReport(frames, fusion, &num_dropped)},
+      {"poses", PosesReport(frames, mapping)},
+      {"fusion", FusionReport(frames, options, fusion, volume, median_depth)},
+      {"mesh", MeshReport(mesh, clean)},
+      {"per_frame", PerFrameReport(frames, mapping, fusion)},
+      {"seconds",
+       {{"load", mapping.seconds_load},
+        {"tracking", mapping.seconds_tracking},
+        {"registration", mapping.seconds_registration},
+        {"pose_graph", mapping.seconds_graph},
+        {"poses", seconds_poses},
+        {"fusion", fusion.seconds},
+        {"mesh", seconds_mesh},
+        {"write", Since(t_write)},
+        {"total", Since(t_start)}}}};
   WriteFileAtomic(out.Report(), report.dump(2) + "\n");
   staged.Commit();
 
@@ -341,6 +389,7 @@ IntegrateResult IntegrateScene(const fs::path& scene, const IntegrateOptions& op
   result.triangles = mesh.triangles.size();
   result.seconds = Since(t_start);
   result.mode = PoseModeName(mapping.mode);
+  result.voxel_size = options.tsdf.voxel_size;
   return result;
 }
 

@@ -20,6 +20,9 @@ struct IntegrateOptions {
   int fuse_every = 1;       // fuse every n-th frame (poses are still estimated for all)
   size_t min_component_triangles = 100;  // smaller disconnected mesh pieces are removed
   bool write_cloud = true;
+  // Pick tsdf.voxel_size from the depth (VoxelSizeForDepth of the scene's median depth) instead of
+  // taking it as given. The command line sets it when --voxel-size is not given.
+  bool voxel_size_from_depth = false;
 
   void Validate() const;  // throws OptionError naming the field
 };
@@ -34,8 +37,18 @@ struct IntegrateResult {
   size_t vertices = 0;
   size_t triangles = 0;
   double seconds = 0.0;
+  double voxel_size = 0.0;  // metres, as given or as picked from the depth
   std::string mode;
 };
+
+// The voxel size for a scene whose valid depth has this median, seen by a depth camera of this
+// focal length (pixels): 0.5 % of the depth or the width of two depth pixels there, whichever is
+// finer, clamped to 3 mm..1 cm. A phone scan of a room at 2 m and more keeps 1 cm; a 640x480 sensor
+// over a desk at 1.1 m gets 4.3 mm.
+double VoxelSizeForDepth(double median_depth_m, double depth_focal_px);
+// The median of the valid depth (after the frames' depth range and filters) over up to
+// `max_frames` frames spread evenly through the scene; 0 when no frame has valid depth.
+double MedianSceneDepth(const SceneFrames& frames, int max_frames = 24);
 
 IntegrateResult IntegrateScene(const std::filesystem::path& scene, const IntegrateOptions& options);
 

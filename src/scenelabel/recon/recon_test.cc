@@ -153,6 +153,14 @@ TEST(IntegrateOptions, NestedFieldsArePrefixed) {
   EXPECT_EQ(FieldRejected(o), "fuse_every");
 }
 
+TEST(VoxelSizeForDepth, HalfAPercentOrTwoDepthPixelsWithinThreeToTenMillimetres) {
+  EXPECT_DOUBLE_EQ(VoxelSizeForDepth(1.6, 212.0), 0.008);      // phone depth: 0.5 % is finer
+  EXPECT_NEAR(VoxelSizeForDepth(1.12, 517.3), 0.00433, 1e-5);  // 640x480: two pixels are finer
+  EXPECT_DOUBLE_EQ(VoxelSizeForDepth(3.0, 212.0), 0.01);       // far: 1 cm at most
+  EXPECT_DOUBLE_EQ(VoxelSizeForDepth(0.3, 517.3), 0.003);      // near: 3 mm at least
+  EXPECT_DOUBLE_EQ(VoxelSizeForDepth(1.0, 0.0), 0.005);        // no focal length: 0.5 %
+}
+
 Rigid3d Pose(double yaw_deg, const Eigen::Vector3d& t) {
   return Rigid3d(
       Eigen::Quaterniond(Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitY())), t);

@@ -185,6 +185,10 @@ class Agglomerator {
 void SceneSegmentOptions::Validate() const {
   if (!(support_min_area_m2 >= 0 && support_min_area_m2 <= 100))
     throw OptionError("support_min_area_m2", "m^2 in 0..100");
+  if (!(support_min_fraction >= 0 && support_min_fraction <= 1))
+    throw OptionError("support_min_fraction", "a fraction in 0..1");
+  if (!(support_min_small_m2 >= 0 && support_min_small_m2 <= 100))
+    throw OptionError("support_min_small_m2", "m^2 in 0..100");
   if (!(concave_weight >= 0 && concave_weight <= 1000))
     throw OptionError("concave_weight", "a weight in 0..1000");
   if (!(convex_weight >= 0 && convex_weight <= 1000))
@@ -230,7 +234,11 @@ std::vector<int> SceneSegments::Triangles(int node) const {
 SceneSegments SegmentScene(const SurfaceGraph& graph, const SceneSegmentOptions& options) {
   options.Validate();
   SupportSurfaceOptions support_options;
-  support_options.min_area_m2 = options.support_min_area_m2;
+  double total_area = 0.0;
+  for (int t = 0; t < graph.size(); ++t) total_area += graph.area[t];
+  support_options.min_area_m2 =
+      std::min(options.support_min_area_m2,
+               std::max(options.support_min_small_m2, options.support_min_fraction * total_area));
   SupportSurfaces support = FindSupportSurfaces(graph, {}, support_options);
   SceneSegments out;
   out.support = std::move(support.surface);

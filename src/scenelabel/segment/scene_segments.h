@@ -19,8 +19,13 @@
 namespace scenelabel {
 
 struct SceneSegmentOptions {
-  // Support: planes of at least this area (an object's own flat faces are smaller).
+  // Support: planes of at least this area (an object's own flat faces are smaller), or, in a
+  // small scan, of support_min_fraction of the whole mesh's area but no less than
+  // support_min_small_m2: a close-range scan of a desk (2.4 m^2 in all) sees its table tops in
+  // pieces of 0.15-0.45 m^2.
   double support_min_area_m2 = 0.7;
+  double support_min_fraction = 0.06;
+  double support_min_small_m2 = 0.15;
   // An edge's dissimilarity: (1 - cos(angle between the normals)) times the concave or convex
   // weight, plus colour_weight * |RGB difference| (colours in 0..1).
   double concave_weight = 50.0;

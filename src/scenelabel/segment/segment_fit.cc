@@ -1,6 +1,7 @@
 #include "scenelabel/segment/segment_fit.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
@@ -274,6 +275,44 @@ SegmentFit FitNode(const SurfaceGraph& graph, const SceneSegments& segments, int
                    const Eigen::Vector3d& up, const SegmentFitOptions& options) {
   options.Validate();
   return FitAtLevel(graph, segments, node, up, options);
+}
+
+namespace {
+
+// Whether some extent of `b`, sorted (heights apart from the horizontal ones), is at least
+// `change` larger (grow) or smaller than `a`'s.
+bool ExtentsChanged(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool grow, double change) {
+  const std::array<double, 3> sa = {std::max(a.x(), a.z()), std::min(a.x(), a.z()), a.y()};
+  const std::array<double, 3> sb = {std::max(b.x(), b.z()), std::min(b.x(), b.z()), b.y()};
+  for (int i = 0; i < 3; ++i) {
+    if (grow && sb[i] >= sa[i] * (1 + change)) return true;
+    if (!grow && sb[i] * (1 + change) <= sa[i]) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::optional<SegmentFit> WalkSegments(const SurfaceGraph& graph, const SceneSegments& segments,
+                                       int triangle, int node, int step, const Eigen::Vector3d& up,
+                                       const OrientedBox& current, double min_change,
+                                       double min_area_m2) {
+  const std::vector<int> chain = segments.Ancestors(triangle);
+  const auto at = std::find(chain.begin(), chain.end(), node);
+  if (at == chain.end() || step == 0) return std::nullopt;
+  const bool grow = step > 0;
+  const float area = segments.nodes[node].area;
+  std::ptrdiff_t i = at - chain.begin();
+  for (i += grow ? 1 : -1; i >= 0 && i < static_cast<std::ptrdiff_t>(chain.size());
+       i += grow ? 1 : -1) {
+    const SegmentNode& n = segments.nodes[chain[i]];
+    if (!grow && n.area < min_area_m2) break;
+    // Boxes only change where the area does: skip the merges of small pieces.
+    if (grow ? n.area < area * 1.05f : n.area * 1.05f > area) continue;
+    SegmentFit fit = FitNode(graph, segments, chain[i], up);
+    if (ExtentsChanged(current.dimensions, fit.box.dimensions, grow, min_change)) return fit;
+  }
+  return std::nullopt;
 }
 
 std::optional<SegmentFit> FitSegment(const SurfaceGraph& graph, const SceneSegments& segments,

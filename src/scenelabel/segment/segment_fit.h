@@ -60,6 +60,16 @@ std::optional<SegmentFit> FitSegment(const SurfaceGraph& graph, const SceneSegme
 SegmentFit FitNode(const SurfaceGraph& graph, const SceneSegments& segments, int node,
                    const Eigen::Vector3d& up, const SegmentFitOptions& options = {});
 
+// The studio's walk up (step > 0) or down (step < 0) the segment hierarchy at a fit's click: along
+// the ancestors of `triangle` from `node` (one of them), the nearest larger or smaller segment
+// whose box has an extent at least `min_change` (relative) larger or smaller than `current`'s.
+// Going down stops at segments of min_area_m2. Empty at either end of the chain, or when `node` is
+// not on it.
+std::optional<SegmentFit> WalkSegments(const SurfaceGraph& graph, const SceneSegments& segments,
+                                       int triangle, int node, int step, const Eigen::Vector3d& up,
+                                       const OrientedBox& current, double min_change = 0.15,
+                                       double min_area_m2 = 0.0005);
+
 // How far box extents are from a class's size: the sum of |log ratio| of the heights and of the
 // sorted horizontal extents (a box's yaw is free). 0 for a perfect match.
 double SizeMismatch(const Eigen::Vector3d& dimensions, const Eigen::Vector3d& size);

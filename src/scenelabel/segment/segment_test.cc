@@ -383,8 +383,25 @@ TEST(SceneUp, TheFloorsNormalNearTheCamerasUpIsUp) {
   const auto down = EstimateUp(g, s, -Eigen::Vector3d::UnitY());
   ASSERT_TRUE(down);
   EXPECT_NEAR(down->up.dot(up->up), -1.0, 1e-9);
-  // A hint along the floor: no plane within 45 degrees of it.
+  // A hint along the floor: no plane within 60 degrees of it.
   EXPECT_FALSE(EstimateUp(g, s, Eigen::Vector3d::UnitX()));
+}
+
+TEST(SceneUp, TableTopsInPiecesOutweighALargerSlope) {
+  // Two level pieces of 0.4 m^2 each, 28 cm apart in height, joined by a 35-degree slope of
+  // 0.49 m^2: the larger single plane is the slope, the dominant direction the level one.
+  const float rise = std::tan(35.0f * static_cast<float>(M_PI) / 180.0f);
+  auto height = [rise](float x, float) { return std::clamp(x + 0.2f, 0.0f, 0.4f) * rise; };
+  auto grey = [](float, float) { return Eigen::Vector3f(0.5f, 0.5f, 0.5f); };
+  const Mesh mesh = testing::HeightField(height, grey, -0.6f, 0.6f, -0.5f, 0.5f, 0.01f);
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const SceneSegments s = SegmentScene(g);  // 1.3 m^2 in all: planes of 0.15 m^2 are support
+  ASSERT_GE(s.planes.size(), 3u);
+  const auto up = EstimateUp(g, s, Eigen::Vector3d::UnitY());
+  ASSERT_TRUE(up);
+  EXPECT_GT(up->up.y(), std::cos(1.0 * M_PI / 180.0));
+  EXPECT_EQ(up->planes, 2);
+  EXPECT_NEAR(up->plane_area_m2, 0.8, 0.05);
 }
 
 TEST(SceneSegmentOptions, BadFieldsAreNamed) {

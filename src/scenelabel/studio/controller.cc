@@ -1,8 +1,12 @@
 #include "scenelabel/studio/controller.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <optional>
+
+#include "scenelabel/io/scene_layout.h"
+#include "scenelabel/studio/scene_fit.h"
 
 namespace scenelabel {
 namespace {
@@ -82,6 +86,7 @@ std::string StudioController::Click(const ViewRay& ray, bool shift) {
         if (!fit) return "that is the supporting surface: click the object";
         box.box = fit->box;
         what = "add fitted box";
+        StartWalk(static_cast<int>(a.boxes.size()), hit->triangle, *fit);
       } else {
         box.box = PlaceBoxOnSurface(*hit, up_, gravity_aligned_, document_->ClassSize(class_id),
                                     ray.direction);
@@ -169,7 +174,67 @@ std::string StudioController::FitSelected(const ViewRay& ray_to_box) {
   if (!fit) return "could not fit: the box holds only the supporting surface";
   a.boxes[s.index].box = fit->box;
   document_->Edit("fit box", a, s);
+  StartWalk(s.index, hit->triangle, *fit);
   return "fitted box " + std::to_string(s.index);
+}
+
+std::string StudioController::SetUpFromSurface(const ViewRay& ray) {
+  const std::optional<SurfaceHit> hit = picker_->Pick(ray);
+  if (!hit) return "no surface under the cursor: point at a surface that is horizontal";
+  const SceneLayout layout(document_->scene());
+  bool gravity = false;
+  SceneUp(layout, &gravity);
+  if (gravity) return "this capture has gravity: up stays +y";
+  Eigen::Vector3d up = hit->normal.normalized();
+  if (up.dot(up_) < 0) up = -up;
+  StoreUserUp(layout, up, hit->point);
+  const double turn = std::acos(std::clamp(up.dot(up_.normalized()), -1.0, 1.0)) * 180 / M_PI;
+  up_ = up;
+  gravity_aligned_ = true;  // boxes stand upright along it from now on
+  char line[160];
+  std::snprintf(line, sizeof(line), "up set from this surface (%.1f deg from before), saved", turn);
+  return line;
+}
+
+void StudioController::StartWalk(int box, int triangle, const SegmentFit& fit) {
+  walk_.box = box;
+  walk_.triangle = triangle;
+  walk_.shown = {{fit.node, fit.box}};
+}
+
+namespace {
+
+bool SameBox(const OrientedBox& a, const OrientedBox& b) {
+  return (a.center - b.center).norm() < 1e-9 && (a.dimensions - b.dimensions).norm() < 1e-9 &&
+         a.rotation.angularDistance(b.rotation) < 1e-9;
+}
+
+}  // namespace
+
+std::string StudioController::WalkFit(int step) {
+  const Selection s = document_->selection();
+  const Annotations& now = document_->annotations();
+  const char* hint =
+      "Shift+click an object first, then PgUp / PgDn pick a larger / smaller segment";
+  if (s.kind != ItemKind::kBox || s.index != walk_.box ||
+      s.index >= static_cast<int>(now.boxes.size()))
+    return hint;
+  const OrientedBox& box = now.boxes[s.index].box;
+  const auto at = std::find_if(walk_.shown.begin(), walk_.shown.end(),
+                               [&](const auto& seen) { return SameBox(seen.second, box); });
+  if (at == walk_.shown.end()) return hint;
+  const std::optional<SegmentFit> next = WalkSegments(picker_->Graph(), picker_->Segments(),
+                                                      walk_.triangle, at->first, step, up_, box);
+  if (!next) return step > 0 ? "no larger segment here" : "no smaller segment here";
+  Annotations a = now;
+  a.boxes[s.index].box = next->box;
+  walk_.shown.emplace_back(next->node, next->box);
+  document_->Edit(step > 0 ? "larger segment" : "smaller segment", a, s);
+  char line[160];
+  std::snprintf(line, sizeof(line), "%s segment: %.0f x %.0f x %.0f cm (%zu triangles)",
+                step > 0 ? "larger" : "smaller", 100 * next->box.dimensions.x(),
+                100 * next->box.dimensions.z(), 100 * next->box.dimensions.y(), next->triangles);
+  return line;
 }
 
 std::string StudioController::DeleteSelected() {

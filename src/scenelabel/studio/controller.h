@@ -39,6 +39,18 @@ class StudioController {
   std::string AcceptSelectedProposal(std::optional<int> class_id = std::nullopt);
   std::string AcceptProposalsAbove(double score);
 
+  // After a fit (Shift+click, Fit): PgUp (step +1) fits the next larger segment at the same click
+  // (the object with what it stands in or touches), PgDn (step -1) the next smaller one
+  // (segment_fit.h WalkSegments); one undoable edit each, the box itself the live preview. Undo
+  // and redo keep the walk; selecting another box or editing this one otherwise ends it.
+  std::string WalkFit(int step);
+
+  // U over a surface: "this surface is horizontal". Its normal, turned to the side of the present
+  // up, becomes the scene's up (StoreUserUp: scene/up.json) for new boxes, fits and the walk;
+  // boxes drawn already keep theirs. Refused (a status line) for captures with gravity.
+  std::string SetUpFromSurface(const ViewRay& ray);
+  const Eigen::Vector3d& up() const { return up_; }
+
   // Replaces box `index` (numeric fields, handles).
   void SetBox(int index, const OrientedBox& box, const std::string& what);
 
@@ -61,6 +73,15 @@ class StudioController {
   std::string SelectAt(const ViewRay& ray);
   // The fit under a hit, with the class's metadata size (if any) as the prior.
   std::optional<SegmentFit> FitAt(const SurfaceHit& hit, int class_id) const;
+  void StartWalk(int box, int triangle, const SegmentFit& fit);
+  // The boxes a walk has shown, with their segments; the walk goes on from the one box `box_`
+  // of the document equals.
+  struct FitWalk {
+    int box = -1;
+    int triangle = -1;
+    std::vector<std::pair<int, OrientedBox>> shown;
+  };
+  FitWalk walk_;
   AnnotationDocument* document_;
   const ScenePicker* picker_;
   Eigen::Vector3d up_;

@@ -28,6 +28,7 @@ class AnnotationDocument {
   const Annotations& annotations() const { return annotations_; }
   const DatasetMetadata& metadata() const { return metadata_; }
   const std::filesystem::path& path() const { return path_; }
+  const std::filesystem::path& scene() const { return scene_; }
   std::filesystem::path AutosavePath() const;
 
   // Every change goes through Edit: the state before is kept for Undo. `what` names the edit.

@@ -57,9 +57,25 @@ Eigen::Vector3d EstimateSceneUp(const SceneLayout& layout, const SurfaceGraph& g
                 {{"up", {e->up.x(), e->up.y(), e->up.z()}},
                  {"source", "support plane"},
                  {"plane_area_m2", e->plane_area_m2},
+                 {"planes", e->planes},
                  {"angle_to_first_camera_up_deg", e->angle_to_hint_deg}},
                 /*keep_backup=*/false);
   return e->up;
+}
+
+void StoreUserUp(const SceneLayout& layout, const Eigen::Vector3d& up,
+                 const Eigen::Vector3d& point) {
+  bool aligned = false;
+  SceneUp(layout, &aligned);
+  if (aligned)
+    throw InputError(layout.CaptureInfo().string(), "gravity_aligned",
+                     "this capture has gravity: its up stays +y");
+  const Eigen::Vector3d u = up.normalized();
+  WriteJsonFile(layout.Up(),
+                {{"up", {u.x(), u.y(), u.z()}},
+                 {"source", "user"},
+                 {"horizontal_surface_at", {point.x(), point.y(), point.z()}}},
+                /*keep_backup=*/true);
 }
 
 namespace {

@@ -27,6 +27,12 @@ Eigen::Vector3d SceneUp(const SceneLayout& layout, bool* gravity_aligned = nullp
 Eigen::Vector3d EstimateSceneUp(const SceneLayout& layout, const SurfaceGraph& graph,
                                 const SceneSegments& segments);
 
+// "This surface is horizontal": stores `up` (unit) as the scene's up in scene/up.json (atomic), as
+// set by the user at `point`; fit, propose and the studio use it from then on. Throws InputError
+// for a capture with gravity (phone captures keep +y).
+void StoreUserUp(const SceneLayout& layout, const Eigen::Vector3d& up,
+                 const Eigen::Vector3d& point);
+
 // The fitted box under `ray` in an integrated scene, with `class_id` (its metadata size, when
 // metadata.json has the class, is the prior). Throws InputError: no integrated mesh, a class the
 // metadata does not list (when the scene has metadata), a ray that meets no surface or only a

@@ -48,22 +48,40 @@ InputOutcome StudioInput::Handle(const InputEvent& e) {
   return {};
 }
 
-InputOutcome StudioInput::HandleKey(Key key, const KeyMods& mods) {
+InputOutcome StudioInput::HandleCtrlKey(Key key, const KeyMods& mods) {
   InputOutcome out;
-  if (mods.ctrl) {
-    if ((key == Key::kZ && mods.shift) || key == Key::kY) {
-      document_->Redo();
-    } else if (key == Key::kZ) {
-      document_->Undo();
-    } else if (key == Key::kS) {
-      out.save = true;
-    } else if (key == Key::kD) {
-      out.status = controller_().DuplicateSelected();
-    } else if (key == Key::kQ) {
-      out.request_quit = true;
-    }
-    return out;
+  if ((key == Key::kZ && mods.shift) || key == Key::kY) {
+    document_->Redo();
+  } else if (key == Key::kZ) {
+    document_->Undo();
+  } else if (key == Key::kS) {
+    out.save = true;
+  } else if (key == Key::kD) {
+    out.status = controller_().DuplicateSelected();
+  } else if (key == Key::kQ) {
+    out.request_quit = true;
   }
+  return out;
+}
+
+// Shift+1 / Shift+2 switch mesh and points; a digit sets the class of the selection.
+InputOutcome StudioInput::HandleDigit(int digit, const KeyMods& mods) {
+  InputOutcome out;
+  if (mods.shift && digit == 1) {
+    toggles_->show_points = false;
+  } else if (mods.shift && digit == 2) {
+    toggles_->show_points = true;
+  } else if (!mods.shift && document_->metadata().Find(digit)) {
+    out.status = controller_().SetClassOfSelected(digit);
+  }
+  return out;
+}
+
+InputOutcome StudioInput::HandleKey(Key key, const KeyMods& mods) {
+  if (mods.ctrl) return HandleCtrlKey(key, mods);
+  if (key >= Key::k0 && key <= Key::k9)
+    return HandleDigit(static_cast<int>(key) - static_cast<int>(Key::k0), mods);
+  InputOutcome out;
   switch (key) {
     case Key::kB:
       controller_().SetTool(Tool::kBox);
@@ -101,6 +119,16 @@ InputOutcome StudioInput::HandleKey(Key key, const KeyMods& mods) {
     case Key::kEnter:
       out.status = controller_().AcceptSelectedProposal();
       break;
+    case Key::kU:
+      out.status = controller_().SetUpFromSurface(Ray(last_x_, last_y_));
+      camera_->SetUp(controller_().up());
+      break;
+    case Key::kPageUp:
+      out.status = controller_().WalkFit(1);
+      break;
+    case Key::kPageDown:
+      out.status = controller_().WalkFit(-1);
+      break;
     case Key::kF1:
       camera_->SetStandardView(StandardView::kTop);
       break;
@@ -114,16 +142,7 @@ InputOutcome StudioInput::HandleKey(Key key, const KeyMods& mods) {
       camera_->orthographic = false;
       break;
     default:
-      if (key >= Key::k0 && key <= Key::k9) {
-        const int digit = static_cast<int>(key) - static_cast<int>(Key::k0);
-        if (mods.shift && digit == 1) {
-          toggles_->show_points = false;
-        } else if (mods.shift && digit == 2) {
-          toggles_->show_points = true;
-        } else if (!mods.shift && document_->metadata().Find(digit)) {
-          out.status = controller_().SetClassOfSelected(digit);
-        }
-      }
+      break;
   }
   return out;
 }

@@ -23,6 +23,7 @@ enum class Key {
   kF,
   kT,
   kP,  // tools and views
+  kU,  // the surface under the cursor is horizontal
   kZ,
   kY,
   kS,
@@ -32,6 +33,8 @@ enum class Key {
   kBackspace,
   kTab,
   kEnter,
+  kPageUp,
+  kPageDown,
   kF1,
   kF2,
   kF3,
@@ -104,6 +107,8 @@ class StudioInput {
 
  private:
   InputOutcome HandleKey(Key key, const KeyMods& mods);
+  InputOutcome HandleCtrlKey(Key key, const KeyMods& mods);
+  InputOutcome HandleDigit(int digit, const KeyMods& mods);
   InputOutcome Press(const InputEvent& e);
   InputOutcome Release(const InputEvent& e);
   void Move(const InputEvent& e);

@@ -8,17 +8,21 @@
 #include <opencv2/core.hpp>
 
 #include "scenelabel/io/annotations.h"
+#include "scenelabel/io/json_util.h"
+#include "scenelabel/io/scene_layout.h"
 #include "scenelabel/recon/tsdf_volume.h"
 #include "scenelabel/render/ray_caster.h"
 #include "scenelabel/studio/box_tools.h"
 #include "scenelabel/studio/controller.h"
 #include "scenelabel/studio/document.h"
+#include "scenelabel/studio/scene_fit.h"
 #include "scenelabel/studio/studio_input.h"
 #include "scenelabel/studio/view_camera.h"
 #include "scenelabel/synth/synth_scene.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
 #include "scenelabel/util/text.h"
+#include "testing/meshes.h"
 
 namespace scenelabel {
 namespace {
@@ -91,6 +95,13 @@ Mesh WorldMesh(std::vector<OrientedBox>* boxes) {
   }
   *boxes = truth;
   return fused;
+}
+
+InputOutcome PressKey(StudioInput* input, Key key, KeyMods mods = {}) {
+  InputEvent e;
+  e.key = key;
+  e.mods = mods;
+  return input->Handle(e);
 }
 
 // A point of the fused floor away from the objects, and a downward ray onto it.
@@ -371,12 +382,7 @@ TEST(StudioInput, KeysAndGesturesDoWhatTheReadmeSays) {
   camera.FitTo(bounds);
   ViewToggles toggles;
   StudioInput input(&camera, &c, &doc, &toggles);
-  auto key = [&](Key k, KeyMods mods = {}) {
-    InputEvent e;
-    e.key = k;
-    e.mods = mods;
-    return input.Handle(e);
-  };
+  auto key = [&](Key k, KeyMods mods = {}) { return PressKey(&input, k, mods); };
   auto mouse = [&](InputEvent::Type type, const Eigen::Vector2d& at, KeyMods mods = {},
                    MouseButton button = MouseButton::kLeft) {
     InputEvent e;
@@ -519,12 +525,7 @@ TEST(StudioInput, ProposalsAreCycledAcceptedAndRejectedByKeysAndUndone) {
   ViewCamera camera;
   ViewToggles toggles;
   StudioInput input(&camera, &c, &doc, &toggles);
-  auto key = [&](Key k, KeyMods mods = {}) {
-    InputEvent e;
-    e.key = k;
-    e.mods = mods;
-    return input.Handle(e);
-  };
+  auto key = [&](Key k, KeyMods mods = {}) { return PressKey(&input, k, mods); };
   KeyMods shift;
   shift.shift = true;
   // Tab walks the proposals and turns the view to each; Shift+Tab walks back, wrapping.
@@ -569,6 +570,147 @@ TEST(StudioInput, ProposalsAreCycledAcceptedAndRejectedByKeysAndUndone) {
   const Annotations saved = ReadAnnotations(scene.dir / "annotations.json");
   EXPECT_EQ(saved.boxes.size(), 1u);
   EXPECT_EQ(saved.proposals.size(), 2u);
+}
+
+// Two blocks side by side, touching, of two colours: Shift+click the small one, PgUp fits both,
+// PgDn the small one again; each step is an undoable edit and the walk goes on after undo.
+TEST(StudioInput, PageUpAndDownWalkTheSegmentsAtTheFittedClick) {
+  TempScene scene;
+  auto small_block = [](float x, float z) { return x > 0.0f && x <= 0.2f && std::abs(z) <= 0.1f; };
+  auto large_block = [](float x, float z) {
+    return x >= -0.3f && x <= 0.0f && std::abs(z) <= 0.1f;
+  };
+  auto height = [&](float x, float z) {
+    return small_block(x, z) ? 0.12f : large_block(x, z) ? 0.2f : 0.0f;
+  };
+  auto colour = [&](float x, float z) {
+    return small_block(x, z)   ? Eigen::Vector3f(0.2f, 0.3f, 0.8f)
+           : large_block(x, z) ? Eigen::Vector3f(0.8f, 0.2f, 0.2f)
+                               : Eigen::Vector3f(0.5f, 0.5f, 0.45f);
+  };
+  ScenePicker picker(testing::HeightField(height, colour, -1.0f, 1.0f, -1.0f, 1.0f, 0.01f));
+  AnnotationDocument doc(scene.dir);
+  doc.SetCurrentClass(1);  // no size: the fit takes the segment as it finds it
+  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+  ViewCamera camera;
+  ViewToggles toggles;
+  StudioInput input(&camera, &c, &doc, &toggles);
+  auto key = [&](Key k, KeyMods mods = {}) { return PressKey(&input, k, mods).status; };
+  EXPECT_NE(key(Key::kPageUp).find("Shift+click"), std::string::npos);  // nothing fitted yet
+  ViewRay down;
+  down.origin = {0.1, 1.0, 0.0};
+  down.direction = {0, -1, 0};
+  c.Click(down, /*shift=*/true);
+  ASSERT_EQ(doc.annotations().boxes.size(), 1u);
+  auto widest = [](const OrientedBox& b) { return std::max(b.dimensions.x(), b.dimensions.z()); };
+  const OrientedBox small = doc.annotations().boxes[0].box;
+  EXPECT_NEAR(small.dimensions.y(), 0.12, 0.02) << "the small block alone";
+  EXPECT_NEAR(widest(small), 0.2, 0.03);
+  EXPECT_NE(key(Key::kPageUp).find("larger"), std::string::npos);
+  const OrientedBox both = doc.annotations().boxes[0].box;
+  EXPECT_NEAR(both.dimensions.y(), 0.2, 0.02) << "both blocks";
+  EXPECT_NEAR(widest(both), 0.5, 0.03);
+  EXPECT_NE(key(Key::kPageDown).find("smaller"), std::string::npos);
+  EXPECT_NEAR(widest(doc.annotations().boxes[0].box), widest(small), 0.01);
+  // Undo goes back to both blocks; the walk goes on from there.
+  key(Key::kZ, KeyMods{true, false, false});
+  EXPECT_NEAR(widest(doc.annotations().boxes[0].box), widest(both), 1e-9);
+  EXPECT_NE(key(Key::kPageDown).find("smaller"), std::string::npos);
+  EXPECT_LT(widest(doc.annotations().boxes[0].box), 0.3);
+  // Another selection ends the walk.
+  doc.Select({ItemKind::kNone, -1});
+  EXPECT_NE(key(Key::kPageUp).find("Shift+click"), std::string::npos);
+}
+
+// U with the cursor over a surface: its normal is the scene's up, saved in scene/up.json, and
+// boxes fitted from then on stand along it. A capture with gravity keeps +y.
+TEST(StudioInput, UOverASurfaceMakesItHorizontal) {
+  TempScene scene;
+  const Eigen::Vector3d level = Eigen::Vector3d(0.2, 1.0, 0.1).normalized();  // the floor's normal
+  auto height = [&](float x, float z) {
+    const float floor = static_cast<float>(-(level.x() * x + level.z() * z) / level.y());
+    return std::abs(x) < 0.1f && std::abs(z) < 0.1f ? floor + 0.15f : floor;
+  };
+  auto grey = [](float, float) { return Eigen::Vector3f(0.5f, 0.5f, 0.5f); };
+  const Mesh mesh = testing::HeightField(height, grey, -1.0f, 1.0f, -1.0f, 1.0f, 0.01f);
+  ScenePicker picker(mesh);
+  AnnotationDocument doc(scene.dir);
+  // No capture.json: no gravity; the first guess is the first camera's up, 20 degrees off.
+  const Eigen::Vector3d guess(0, 1, 0);
+  StudioController c(&doc, &picker, guess, false);
+  ViewCamera camera;
+  camera.width = 640;
+  camera.height = 400;
+  camera.target = {0.6, 0.0, 0.6};  // the floor, away from the block
+  ViewToggles toggles;
+  StudioInput input(&camera, &c, &doc, &toggles);
+  InputEvent move;
+  move.type = InputEvent::Type::kMove;
+  move.x = 320;
+  move.y = 200;
+  input.Handle(move);
+  const std::string status = PressKey(&input, Key::kU).status;
+  EXPECT_NE(status.find("saved"), std::string::npos) << status;
+  EXPECT_GT(c.up().dot(level), std::cos(1.0 * M_PI / 180)) << c.up().transpose();
+  const nlohmann::json stored = ReadJsonFile(SceneLayout(scene.dir).Up());
+  EXPECT_EQ(stored.at("source"), "user");
+  EXPECT_NEAR(stored.at("up")[1].get<double>(), c.up().y(), 1e-9);
+  EXPECT_GT(SceneUp(SceneLayout(scene.dir)).dot(level), std::cos(1.0 * M_PI / 180));
+  // A fit now stands along the floor's normal.
+  ViewRay down;
+  down.origin = level;  // 1 m above the block's middle along the floor's normal
+  down.direction = -level;
+  c.Click(down, /*shift=*/true);
+  ASSERT_EQ(doc.annotations().boxes.size(), 1u);
+  const OrientedBox& box = doc.annotations().boxes[0].box;
+  EXPECT_GT((box.rotation * Eigen::Vector3d::UnitY()).dot(level), std::cos(1.0 * M_PI / 180));
+  EXPECT_NEAR(box.dimensions.y(), 0.15 * level.y(), 0.03);
+  // With gravity, U changes nothing.
+  CaptureInfo info;
+  info.gravity_aligned = true;
+  WriteCaptureInfo(SceneLayout(scene.dir).CaptureInfo(), info);
+  EXPECT_NE(c.SetUpFromSurface(down).find("gravity"), std::string::npos);
+  EXPECT_GT(c.up().dot(level), std::cos(1.0 * M_PI / 180));
+}
+
+// A click in the frame preview goes through that frame's camera: the ray meets the point the frame
+// shows at that pixel, and Shift+click there fits the object as in the 3D view.
+TEST(Controller, AClickInAFrameFitsWhatTheFrameShows) {
+  TempScene scene;
+  std::vector<OrientedBox> truth;
+  ScenePicker picker(WorldMesh(&truth));
+  AnnotationDocument doc(scene.dir);
+  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+  PinholeCamera cam;
+  cam.width = 320;
+  cam.height = 240;
+  cam.fx = cam.fy = 250;
+  cam.cx = 159.5;
+  cam.cy = 119.5;
+  const Eigen::Vector3d object =
+      truth[0].center + Eigen::Vector3d(0, 0.2 * truth[0].dimensions.y(), 0);
+  // A camera 1.5 m away and 0.8 m above, looking at the object (OpenCV axes: y down).
+  const Eigen::Vector3d eye = object + Eigen::Vector3d(1.2, 0.8, 0.5).normalized() * 1.5;
+  const Eigen::Vector3d z = (object - eye).normalized();
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitY().cross(z).normalized();
+  Eigen::Matrix3d r;
+  r.col(0) = x;
+  r.col(1) = z.cross(x);
+  r.col(2) = z;
+  const Rigid3d pose(Eigen::Quaterniond(r), eye);
+  const Eigen::Vector2d pixel = cam.Project(pose.Inverse() * object);
+  EXPECT_NEAR(pixel.x(), 159.5, 1e-6);
+  const ViewRay ray = FrameRay(cam, pose, pixel.x(), pixel.y());
+  EXPECT_LT((object - ray.origin).cross(ray.direction).norm(), 1e-9);  // through the object
+  const Eigen::Vector2d off = cam.Project(pose.Inverse() * (object + 0.05 * x));
+  const ViewRay beside = FrameRay(cam, pose, off.x(), off.y());
+  EXPECT_LT((object + 0.05 * x - beside.origin).cross(beside.direction).norm(), 1e-9);
+  c.Click(ray, /*shift=*/true);
+  ASSERT_EQ(doc.annotations().boxes.size(), 1u);
+  double best = 0;  // another object may stand in front
+  for (const OrientedBox& t : truth)
+    best = std::max(best, BoxIou3d(doc.annotations().boxes[0].box, t));
+  EXPECT_GT(best, 0.5);
 }
 
 TEST(FitOptions, DefaultsPassAndNonsenseIsNamed) {

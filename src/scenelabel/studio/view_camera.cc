@@ -111,6 +111,15 @@ void ViewCamera::SetStandardView(StandardView view) {
   }
 }
 
+ViewRay FrameRay(const PinholeCamera& camera, const Rigid3d& world_from_camera, double u,
+                 double v) {
+  ViewRay ray;
+  ray.origin = world_from_camera.translation;
+  ray.direction =
+      (world_from_camera.rotation * camera.Unproject(Eigen::Vector2d(u, v), 1.0)).normalized();
+  return ray;
+}
+
 ViewRay ViewCamera::PixelRay(double x, double y) const {
   Eigen::Vector3d r, u, f;
   Basis(&r, &u, &f);

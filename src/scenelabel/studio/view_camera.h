@@ -6,12 +6,19 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "scenelabel/geometry/pinhole_camera.h"
+#include "scenelabel/geometry/rigid3d.h"
+
 namespace scenelabel {
 
 struct ViewRay {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // unit
 };
+
+// The ray through pixel (u, v) of a capture frame (PinholeCamera's pixel convention) from its
+// camera centre: a click in the studio's frame preview picks what it shows.
+ViewRay FrameRay(const PinholeCamera& camera, const Rigid3d& world_from_camera, double u, double v);
 
 enum class StandardView { kTop, kFront, kSide };
 

@@ -74,6 +74,12 @@ Key KeyFromGlfw(int key) {
     case GLFW_KEY_ENTER:
     case GLFW_KEY_KP_ENTER:
       return Key::kEnter;
+    case GLFW_KEY_U:
+      return Key::kU;
+    case GLFW_KEY_PAGE_UP:
+      return Key::kPageUp;
+    case GLFW_KEY_PAGE_DOWN:
+      return Key::kPageDown;
     case GLFW_KEY_F1:
       return Key::kF1;
     case GLFW_KEY_F2:
@@ -541,6 +547,7 @@ class StudioWindow {
     ImGui::Text("%s%s", scene_.filename().string().c_str(),
                 document_->dirty() ? "  (unsaved)" : "");
     ImGui::Text("%zu triangles, %zu boxes", mesh_triangles_, a.boxes.size());
+    UpLine();
     ToolsAndClasses();
     AnnotationList();
     ProposalList();
@@ -558,6 +565,16 @@ class StudioWindow {
     Dialogs();
   }
 
+  // The scene's up and where it came from; U over a horizontal surface sets it (no gravity only).
+  void UpLine() {
+    if (ControllerReady()) up_ = Controller().up();
+    const char* from = gravity_aligned_           ? "gravity"
+                       : fs::exists(layout_.Up()) ? "up.json"
+                                                  : "camera";
+    ImGui::TextDisabled("up %.2f %.2f %.2f (%s)", up_.x(), up_.y(), up_.z(), from);
+    if (!gravity_aligned_) ImGui::TextDisabled("U over a horizontal surface: set up");
+  }
+
   // The tool buttons and the class list (with each class's box count).
   void ToolsAndClasses() {
     const Annotations& a = document_->annotations();
@@ -571,6 +588,7 @@ class StudioWindow {
       ImGui::TextDisabled("indexing the mesh for picking...");
     }
     ImGui::TextDisabled("Shift+click with the box tool: fit");
+    ImGui::TextDisabled("then PgUp / PgDn: larger / smaller");
     ImGui::Separator();
     ImGui::Text("Classes (0-9)");
     for (const ClassInfo& c : document_->metadata().classes) {
@@ -706,55 +724,77 @@ class StudioWindow {
       preview_generation_ = document_->generation();
       changed = true;
     }
-    if ((changed || !preview_texture_) && labeler_) {
-      const int reduction = intrinsics_.color.width >= 1280 ? 4 : 1;
-      const PinholeCamera cam = intrinsics_.color.Scaled(intrinsics_.color.width / reduction,
-                                                         intrinsics_.color.height / reduction);
-      const FrameLabels labels = labeler_->Label(cam, poses_[preview_frame_]);
-      PreviewFrame f;
-      const fs::path color = layout_.ColorPath(FrameStem(records_[preview_frame_].frame));
-      f.bgr = fs::exists(color) ? ReadColorImageReduced(color, reduction)
-                                : cv::Mat(cv::Mat::zeros(cam.height, cam.width, CV_8UC3));
-      if (f.bgr.size() != cv::Size(cam.width, cam.height))
-        cv::resize(f.bgr, f.bgr, cv::Size(cam.width, cam.height));
-      f.instance = labels.instance;
-      for (const BoxLabel& b : labels.boxes) {
-        Bbox2dRow r;
-        r.instance = b.instance;
-        r.class_id = b.class_id;
-        r.visible = b.visible_box;
-        r.visible_fraction = b.visible_fraction;
-        f.boxes.push_back(r);
-        Bbox3dRow r3;
-        r3.instance = b.instance;
-        r3.class_id = b.class_id;
-        r3.corners = b.corners;
-        f.boxes_3d.push_back(r3);
-      }
-      std::map<int, std::string> names;
-      for (const ClassInfo& c : document_->metadata().classes) names[c.class_id] = c.name;
-      DrawLabels(names, &f);
-      cv::Mat rgba;
-      cv::cvtColor(f.bgr, rgba, cv::COLOR_BGR2RGBA);
-      if (!preview_texture_) glGenTextures(1, &preview_texture_);
-      glBindTexture(GL_TEXTURE_2D, preview_texture_);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-      glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, rgba.cols, rgba.rows, 0, GL_RGBA, GL_UNSIGNED_BYTE,
-                   rgba.data);
-      preview_size_ = ImVec2(float(rgba.cols), float(rgba.rows));
-    }
+    if (changed || !preview_texture_) PreviewTexture();
     if (preview_texture_) {
       const float w = std::min(480.0f, preview_size_.x);
       // ImGui's texture id is the GL texture name as a pointer.
       // NOLINTNEXTLINE(performance-no-int-to-ptr)
       ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(preview_texture_)),
                    ImVec2(w, w * preview_size_.y / preview_size_.x));
+      PreviewClick();
     } else {
       ImGui::Text("annotate a box to see its labels");
     }
     ImGui::End();
+  }
+
+  // The preview frame with the labels `label` would write, as a texture.
+  void PreviewTexture() {
+    const int reduction = intrinsics_.color.width >= 1280 ? 4 : 1;
+    const PinholeCamera cam = intrinsics_.color.Scaled(intrinsics_.color.width / reduction,
+                                                       intrinsics_.color.height / reduction);
+    preview_camera_ = cam;
+    // Without boxes yet, the bare frame (a click on it fits or places the first one).
+    const FrameLabels labels =
+        labeler_ ? labeler_->Label(cam, poses_[preview_frame_]) : FrameLabels();
+    PreviewFrame f;
+    const fs::path color = layout_.ColorPath(FrameStem(records_[preview_frame_].frame));
+    f.bgr = fs::exists(color) ? ReadColorImageReduced(color, reduction)
+                              : cv::Mat(cv::Mat::zeros(cam.height, cam.width, CV_8UC3));
+    if (f.bgr.size() != cv::Size(cam.width, cam.height))
+      cv::resize(f.bgr, f.bgr, cv::Size(cam.width, cam.height));
+    f.instance = labels.instance.empty() ? cv::Mat(cv::Mat::zeros(cam.height, cam.width, CV_16UC1))
+                                         : labels.instance;
+    for (const BoxLabel& b : labels.boxes) {
+      Bbox2dRow r;
+      r.instance = b.instance;
+      r.class_id = b.class_id;
+      r.visible = b.visible_box;
+      r.visible_fraction = b.visible_fraction;
+      f.boxes.push_back(r);
+      Bbox3dRow r3;
+      r3.instance = b.instance;
+      r3.class_id = b.class_id;
+      r3.corners = b.corners;
+      f.boxes_3d.push_back(r3);
+    }
+    std::map<int, std::string> names;
+    for (const ClassInfo& c : document_->metadata().classes) names[c.class_id] = c.name;
+    DrawLabels(names, &f);
+    cv::Mat rgba;
+    cv::cvtColor(f.bgr, rgba, cv::COLOR_BGR2RGBA);
+    if (!preview_texture_) glGenTextures(1, &preview_texture_);
+    glBindTexture(GL_TEXTURE_2D, preview_texture_);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, rgba.cols, rgba.rows, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                 rgba.data);
+    preview_size_ = ImVec2(float(rgba.cols), float(rgba.rows));
+  }
+
+  // A click on the preview frame does what a click in the 3D view does, through the frame's
+  // camera (Shift: fit).
+  void PreviewClick() {
+    if (!ImGui::IsItemClicked(ImGuiMouseButton_Left) || !ControllerReady()) return;
+    const ImVec2 at = ImGui::GetMousePos(), lo = ImGui::GetItemRectMin(),
+                 size = ImGui::GetItemRectSize();
+    const double u = (at.x - lo.x) / size.x * preview_camera_.width - 0.5;
+    const double v = (at.y - lo.y) / size.y * preview_camera_.height - 0.5;
+    const bool shift = ImGui::GetIO().KeyShift;
+    RunAction([&] {
+      status_ = Controller().Click(FrameRay(preview_camera_, poses_[preview_frame_], u, v), shift);
+    });
   }
 
   void Dialogs() {
@@ -875,6 +915,7 @@ class StudioWindow {
   std::string error_, title_;
   long long preview_generation_ = -1;
   int preview_frame_ = 0;
+  PinholeCamera preview_camera_;  // the frame preview's camera (colour, reduced)
   std::unique_ptr<FrameLabeler> labeler_;
   std::unique_ptr<SurfaceGraph> preview_graph_;  // the scene mesh's, built on first preview
   std::optional<OrientedBox> pending_box_;
