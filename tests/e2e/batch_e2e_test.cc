@@ -1,7 +1,8 @@
 // `scenelabel batch` with the local engine, end to end on small synth captures: every stage
 // runs, a rerun runs nothing, an edited annotations.json redoes that scene's label and the
 // export only, a killed runner leaves no child and no half-written folder and the rerun finishes
-// the rest, bad captures fail alone with their one-line errors (exit 3), one batch at a time.
+// the rest, bad captures fail alone with their one-line errors (exit 3), one batch at a time;
+// and `batch status` on twelve scenes in every state.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -14,6 +15,9 @@
 #include <thread>
 
 #include "scenelabel/batch/batch.h"
+#include "scenelabel/batch/config.h"
+#include "scenelabel/batch/fingerprint.h"
+#include "scenelabel/batch/stamp.h"
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/util/text.h"
 #include "testing/testing.h"
@@ -278,6 +282,107 @@ TEST_F(BatchE2E, OneBatchAtATimeAndABadConfigNamesItsEntry) {
                 "capture folder not found"),
             std::string::npos);
   EXPECT_EQ(RunCli({"batch", "--out", Dataset().string(), "--stages", "fuse"}).exit_code, 2);
+}
+
+// `batch status` through the command on twelve scenes put by hand in every state: done, stale,
+// failed (with its error), running (a live local process, and a Slurm task), interrupted,
+// queued (Slurm), pending and awaiting annotation; a stand-in `squeue` plays the cluster.
+TEST(BatchStatusCli, TwelveScenesInEveryState) {
+  TempDir dir;
+  const BatchLayout layout(dir / "ds");
+  const BatchConfig config = DefaultBatchConfig();
+  std::vector<BatchScene> scenes;
+  for (int i = 1; i <= 12; ++i) {
+    const std::string name = (i < 10 ? "s0" : "s") + std::to_string(i);
+    const fs::path capture = dir / "captures" / name;
+    testing::WriteText(capture / "frames.csv", "timestamp,frame\n");
+    scenes.push_back({name, capture});
+  }
+  WriteBatchScenes(layout, scenes);
+  FileHashCache cache;
+  auto task = [&](int i, Stage stage) { return SceneTask(layout, config, scenes[i - 1], stage); };
+  auto stamp = [&](int i, Stage stage, const std::string& fingerprint) {
+    Stamp s;
+    s.stage = StageName(stage);
+    s.fingerprint = fingerprint;
+    s.time = UtcNow();
+    WriteStamp(SceneLayout(layout.dataset / scenes[i - 1].name).Stamp(StageName(stage)), s);
+  };
+  auto name = [&](int i) { return scenes[i - 1].name; };
+  stamp(1, Stage::kImport, *task(1, Stage::kImport).InputFingerprint(&cache));  // done
+  stamp(2, Stage::kImport, "an older fingerprint");                             // stale
+  WriteTaskFailure(
+      layout.TaskFailed(name(3), "import"),
+      {"frames.csv: line 3: expected 9 fields", *task(3, Stage::kImport).InputFingerprint(&cache),
+       2, UtcNow(), HostName(), ""});
+  WriteTaskRunning(layout.TaskRunning(name(4), "import"),
+                   {static_cast<long long>(::getpid()), HostName(), "", UtcNow()});
+  WriteTaskRunning(layout.TaskRunning(name(5), "import"), {999999999, HostName(), "", UtcNow()});
+  // s06 and s07 wait and run in Slurm's import array, job 101.
+  testing::WriteText(layout.SlurmJobs(), R"({"jobs": {"import": "101"}})");
+  const fs::path bin = dir / "bin";
+  testing::WriteText(bin / "squeue", "#!/bin/sh\nprintf '101|5|PENDING\\n101|6|RUNNING\\n'\n");
+  fs::permissions(bin / "squeue", fs::perms::owner_all);
+  // s09-s11 are integrated: s09 has no annotations.json, s10 one without boxes, s11 a box and a
+  // failed label.
+  for (int i : {9, 10, 11}) {
+    const SceneLayout scene(layout.dataset / name(i));
+    testing::WriteText(scene.FramesCsv(), "timestamp,frame\n");
+    testing::WriteText(scene.IntegratedMesh(), "ply");
+  }
+  testing::WriteText(SceneLayout(layout.dataset / name(10)).Annotations(),
+                     R"({"bounding_boxes": []})");
+  testing::WriteText(SceneLayout(layout.dataset / name(11)).Annotations(),
+                     R"({"bounding_boxes": [{"class_id": 0, "position": [0, 0, 0],
+                          "dimensions": [0.1, 0.1, 0.1],
+                          "orientation": {"w": 1, "x": 0, "y": 0, "z": 0}}]})");
+  WriteTaskFailure(
+      layout.TaskFailed(name(11), "label"),
+      {"label: boxes.json: expected a box", *task(11, Stage::kLabel).InputFingerprint(&cache), 2,
+       UtcNow(), HostName(), ""});
+
+  const std::string status = "PATH=" + testing::Quote(bin.string()) + ":$PATH " +
+                             testing::Quote(testing::CliBinary()) + " batch status " +
+                             testing::Quote(layout.dataset.string());
+  const CliResult table = testing::RunShell(status);
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  const CliResult json = testing::RunShell(status + " --json");
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  const nlohmann::json j = nlohmann::json::parse(json.out);
+  ASSERT_EQ(j["scenes"].size(), 12u);
+  auto state = [&](int i, const char* stage) {
+    return j["scenes"][i - 1]["stages"][stage]["state"].get<std::string>();
+  };
+  EXPECT_EQ(state(1, "import"), "done");
+  EXPECT_EQ(state(2, "import"), "stale");
+  EXPECT_EQ(state(3, "import"), "failed");
+  EXPECT_EQ(state(4, "import"), "running");
+  EXPECT_EQ(state(5, "import"), "failed");
+  EXPECT_EQ(state(6, "import"), "queued");
+  EXPECT_EQ(state(7, "import"), "running");
+  EXPECT_EQ(state(8, "import"), "pending");
+  EXPECT_EQ(state(9, "label"), "awaiting annotation");
+  EXPECT_EQ(state(10, "label"), "awaiting annotation");
+  EXPECT_EQ(state(11, "label"), "failed");
+  EXPECT_EQ(state(12, "label"), "pending");
+  const nlohmann::json& imports = j["counts"]["import"];
+  EXPECT_EQ(imports["done"], 1);
+  EXPECT_EQ(imports["stale"], 1);
+  EXPECT_EQ(imports["failed"], 2);
+  EXPECT_EQ(imports["running"], 2);
+  EXPECT_EQ(imports["queued"], 1);
+  EXPECT_EQ(imports["pending"], 5);
+  EXPECT_EQ(j["counts"]["label"]["awaiting annotation"], 2);
+  EXPECT_EQ(j["counts"]["label"]["failed"], 1);
+  EXPECT_TRUE(j["failed"].get<bool>());
+  // The table: a row per scene, and the failures with their first lines.
+  for (int i = 1; i <= 12; ++i) EXPECT_NE(table.out.find(name(i)), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("s03 import: frames.csv: line 3: expected 9 fields"), std::string::npos)
+      << table.out;
+  EXPECT_NE(table.out.find("s11 label: label: boxes.json: expected a box"), std::string::npos)
+      << table.out;
+  EXPECT_NE(table.out.find("awaiting annotation"), std::string::npos);
+  EXPECT_NE(table.out.find("queued"), std::string::npos);
 }
 
 }  // namespace

@@ -123,6 +123,7 @@ TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
   EXPECT_EQ(report["geometry"]["boxes_refined"], 5);
   EXPECT_GT(report["geometry"]["support_triangles_released"].get<int>(), 0);
   EXPECT_EQ(report["geometry"]["ownership"], "surface");
+  EXPECT_EQ(report["geometry"]["fine_edge_filter"], "auto");  // label's default for the re-fusion
 
   const CliResult eval = RunCli({"eval", "labels", scene.string(), "--json"});
   ASSERT_EQ(eval.exit_code, 0) << eval.err;

@@ -50,6 +50,7 @@ TEST(RealRecon, TumFixtureIntegratesAtVoxelsFromItsDepth) {
   EXPECT_LT(median, 1.5);
   EXPECT_DOUBLE_EQ(fusion["voxel_size_m"].get<double>(), VoxelSizeForDepth(median, 517.3));
   EXPECT_LT(fusion["voxel_size_m"].get<double>(), 0.006);
+  EXPECT_EQ(fusion["edge_filter"], "on");  // integrate's default
 }
 
 TEST(RealRecon, SevenScenesTrackedWithoutItsPosesWithin3cm) {

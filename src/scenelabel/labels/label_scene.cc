@@ -270,6 +270,7 @@ nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const F
         {"support_triangles_released", result.support_triangles},
         {"refine", options.refine},
         {"fine_voxel_size_m", options.fine.voxel_size},
+        {"fine_edge_filter", EdgeFilterName(options.fine.edge_filter)},
         {"boxes_refined", result.refine.boxes_refined},
         {"coarse_triangles_replaced", result.refine.coarse_triangles_replaced},
         {"fine_triangles", result.refine.fine_triangles}}},

@@ -285,6 +285,7 @@ nlohmann::json FusionReport(const SceneFrames& frames, const IntegrateOptions& o
   return {
       {"voxel_size_m", options.tsdf.voxel_size},
       {"voxel_size_from", voxel_source},
+      {"edge_filter", EdgeFilterName(options.frames.edge_filter)},
       {"truncation_m", options.tsdf.voxel_size * options.tsdf.truncation_voxels},
       {"max_depth_m", options.tsdf.max_depth},
       {"min_weight", options.min_weight},
