@@ -1,10 +1,10 @@
-// Benchmark of `scenelabel propose` (ProposeObjects): on integrated scenes with ground truth, the
-// proposals are matched to the annotated objects' true boxes (greedily, best 3D IoU first, at
-// 3D IoU >= 0.5). Recall: matched objects over objects. A proposal that matches none of them but
-// overlaps furniture the benchmark placed (ground_truth/distractors.json, 3D IoU >= 0.3) is
-// counted apart; any other unmatched proposal is a false positive, and precision is matched over
-// matched + false positives. Class: the share of matched proposals whose class is the object's.
-// Usage: proposals <scene>...
+// Benchmark of `scenelabel propose` (ProposeForScene, what the command writes): on integrated
+// scenes with ground truth, the proposals are matched to the annotated objects' true boxes
+// (greedily, best 3D IoU first, at 3D IoU >= 0.5). Recall: matched objects over objects. A proposal
+// that matches none of them but overlaps furniture the benchmark placed
+// (ground_truth/distractors.json, 3D IoU >= 0.3) is counted apart; any other unmatched proposal is
+// a false positive, and precision is matched over matched + false positives. Class: the share of
+// matched proposals whose class is the object's. Usage: proposals <scene>...
 #include "scenelabel/segment/proposals.h"
 
 #include <cstdio>
@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "scenelabel/io/annotations.h"
-#include "scenelabel/io/ply_io.h"
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/studio/scene_fit.h"
 
@@ -36,14 +35,9 @@ struct Counts {
 
 Counts EvaluateScene(const fs::path& scene) {
   const SceneLayout layout(scene);
-  const Mesh mesh = ReadMesh(layout.IntegratedMesh());
-  const SurfaceGraph graph = BuildSurfaceGraph(mesh);
-  const SceneSegments segments = SegmentScene(graph);
-  const DatasetMetadata metadata = ReadMetadata(layout.FindMetadata());
-  std::vector<Eigen::Vector3d> sizes;
-  for (const ClassInfo& c : metadata.classes) sizes.push_back(c.size);
-  const Eigen::Vector3d up = SceneUp(layout);
-  const std::vector<Proposal> proposals = ProposeObjects(graph, segments, up, sizes);
+  const SceneProposals found = ProposeForScene(scene, ProposalOptions());
+  const std::vector<ProposalAnnotation>& proposals = found.proposals;
+  const Eigen::Vector3d& up = found.up;
   const Annotations truth = ReadAnnotations(layout.GroundTruth().Boxes());
   const fs::path distractor_file = layout.GroundTruth().Distractors();
   const Annotations furniture =
@@ -59,7 +53,7 @@ Counts EvaluateScene(const fs::path& scene) {
     for (size_t o = 0; o < truth.boxes.size(); ++o)
       for (size_t p = 0; p < proposals.size(); ++p) {
         if (object_taken[o] || proposal_taken[p]) continue;
-        const double iou = UprightBoxIou(proposals[p].box, truth.boxes[o].box, up);
+        const double iou = UprightBoxIou(proposals[p].box.box, truth.boxes[o].box, up);
         if (iou >= best) {
           best = iou;
           bo = static_cast<int>(o);
@@ -69,14 +63,13 @@ Counts EvaluateScene(const fs::path& scene) {
     if (bo < 0) break;
     object_taken[bo] = proposal_taken[bp] = 1;
     ++c.matched;
-    const int cls = proposals[bp].class_index;
-    if (cls >= 0 && metadata.classes[cls].class_id == truth.boxes[bo].class_id) ++c.right_class;
+    if (proposals[bp].box.class_id == truth.boxes[bo].class_id) ++c.right_class;
   }
   for (size_t p = 0; p < proposals.size(); ++p) {
     if (proposal_taken[p]) continue;
     bool on_furniture = false;
     for (const BoxAnnotation& f : furniture.boxes)
-      on_furniture = on_furniture || UprightBoxIou(proposals[p].box, f.box, up) >= 0.3;
+      on_furniture = on_furniture || UprightBoxIou(proposals[p].box.box, f.box, up) >= 0.3;
     (on_furniture ? c.furniture : c.false_positives) += 1;
   }
   return c;

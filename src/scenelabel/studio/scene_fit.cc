@@ -127,29 +127,37 @@ BoxAnnotation FitInScene(const fs::path& scene, const ViewRay& ray, std::optiona
   return box;
 }
 
+SceneProposals ProposeForScene(const fs::path& scene, const ProposalOptions& options) {
+  const SceneLayout layout(scene);
+  RequireMesh(layout);
+  options.Validate();
+  const DatasetMetadata metadata = SceneMetadata(layout);
+  const Mesh mesh = SceneMesh(layout);
+  const SurfaceGraph graph = BuildSurfaceGraph(mesh);
+  const SceneSegments segments = SegmentScene(graph);
+  std::vector<Eigen::Vector3d> sizes;
+  for (const ClassInfo& c : metadata.classes) sizes.push_back(c.size);
+  SceneProposals out;
+  out.up = EstimateSceneUp(layout, graph, segments);
+  for (const Proposal& p : ProposeObjects(graph, segments, out.up, sizes, options)) {
+    ProposalAnnotation a;
+    a.box.class_id = p.class_index >= 0 ? metadata.classes[p.class_index].class_id : 0;
+    a.box.box = p.box;
+    a.score = p.score;
+    out.proposals.push_back(std::move(a));
+  }
+  return out;
+}
+
 ProposeResult ProposeInScene(const fs::path& scene, double min_score) {
   const SceneLayout layout(scene);
   RequireMesh(layout);
   ProposalOptions options;
   options.min_score = min_score;
   options.Validate();
-  const DatasetMetadata metadata = SceneMetadata(layout);
   Annotations annotations;
   if (fs::exists(layout.Annotations())) annotations = ReadAnnotations(layout.Annotations());
-  const Mesh mesh = SceneMesh(layout);
-  const SurfaceGraph graph = BuildSurfaceGraph(mesh);
-  const SceneSegments segments = SegmentScene(graph);
-  std::vector<Eigen::Vector3d> sizes;
-  for (const ClassInfo& c : metadata.classes) sizes.push_back(c.size);
-  annotations.proposals.clear();
-  const Eigen::Vector3d up = EstimateSceneUp(layout, graph, segments);
-  for (const Proposal& p : ProposeObjects(graph, segments, up, sizes, options)) {
-    ProposalAnnotation a;
-    a.box.class_id = p.class_index >= 0 ? metadata.classes[p.class_index].class_id : 0;
-    a.box.box = p.box;
-    a.score = p.score;
-    annotations.proposals.push_back(std::move(a));
-  }
+  annotations.proposals = ProposeForScene(scene, options).proposals;
   WriteAnnotations(layout.Annotations(), annotations);
   return {annotations.proposals.size(), layout.Annotations()};
 }

@@ -8,9 +8,11 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <optional>
+#include <vector>
 
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/io/scene_layout.h"
+#include "scenelabel/segment/proposals.h"
 #include "scenelabel/segment/scene_segments.h"
 #include "scenelabel/studio/view_camera.h"
 
@@ -40,16 +42,25 @@ void StoreUserUp(const SceneLayout& layout, const Eigen::Vector3d& up,
 BoxAnnotation FitInScene(const std::filesystem::path& scene, const ViewRay& ray,
                          std::optional<int> class_id);
 
+// The scene's object proposals, as `propose` writes them, without touching annotations.json:
+// each with the class of metadata.json whose size fits best (class 0 without metadata), boxes
+// upright along `up` (SceneUp; estimated and stored where the capture has no gravity). Throws
+// InputError: no integrated mesh, an unreadable metadata.json.
+struct SceneProposals {
+  Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  std::vector<ProposalAnnotation> proposals;
+};
+SceneProposals ProposeForScene(const std::filesystem::path& scene, const ProposalOptions& options);
+
 struct ProposeResult {
   size_t proposals = 0;
   std::filesystem::path annotations;
 };
 
 // Replaces the `proposals` of the scene's annotations.json (made when absent; boxes, keypoints,
-// rectangles and unknown fields kept; atomic, the previous file kept as .bak) with the scene's
-// object proposals scoring at least `min_score`, each with the class of metadata.json whose size
-// fits best (class 0 without metadata). Throws InputError: no integrated mesh, an unreadable
-// annotations.json or metadata.json.
+// rectangles and unknown fields kept; atomic, the previous file kept as .bak) with
+// ProposeForScene's proposals scoring at least `min_score`. Throws InputError as ProposeForScene
+// does, and for an unreadable annotations.json.
 ProposeResult ProposeInScene(const std::filesystem::path& scene, double min_score);
 
 }  // namespace scenelabel
