@@ -28,9 +28,16 @@ void IntegrateOptions::Validate() const {
   if (fuse_every < 1) throw OptionError("fuse_every", "an integer >= 1");
 }
 
+namespace {
+// VoxelSizeForDepth's rule, also written into the report.
+constexpr double kVoxelDepthFraction = 0.005;
+constexpr double kVoxelDepthPixels = 2.0;
+}  // namespace
+
 double VoxelSizeForDepth(double median_depth_m, double depth_focal_px) {
-  double size = 0.005 * median_depth_m;
-  if (depth_focal_px > 0) size = std::min(size, 2.0 * median_depth_m / depth_focal_px);
+  double size = kVoxelDepthFraction * median_depth_m;
+  if (depth_focal_px > 0)
+    size = std::min(size, kVoxelDepthPixels * median_depth_m / depth_focal_px);
   return std::clamp(size, 0.003, 0.01);
 }
 
@@ -279,8 +286,8 @@ nlohmann::json FusionReport(const SceneFrames& frames, const IntegrateOptions& o
   nlohmann::json voxel_source = "given";
   if (options.voxel_size_from_depth)
     voxel_source = {{"median_depth_m", median_depth},
-                    {"fraction", 0.005},
-                    {"depth_pixels", 2},
+                    {"fraction", kVoxelDepthFraction},
+                    {"depth_pixels", kVoxelDepthPixels},
                     {"depth_focal_px", frames.depth_camera().fx}};
   return {
       {"voxel_size_m", options.tsdf.voxel_size},
