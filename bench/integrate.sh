@@ -35,7 +35,10 @@ ODO=$("$BIN" eval trajectory "$SCENE/frames.csv" "$SCENE/ground_truth/frames.csv
 MESH=$("$BIN" eval mesh "$SCENE")
 jget() { python3 -c "import json,sys; print('%.2f' % (100 * json.loads(sys.argv[1])['$2']))" "$1"; }
 
-/usr/bin/time -v -o "$OUT/baseline.time" "$BASELINE" "$SCENE" "$OUT/stray-baseline.ply" --every "$EVERY" > "$OUT/baseline.json"
+# Stray's method at the voxel size integrate chose (from the depth, or as given).
+VOXEL=$(field "r['fusion']['voxel_size_m']")
+/usr/bin/time -v -o "$OUT/baseline.time" "$BASELINE" "$SCENE" "$OUT/stray-baseline.ply" --every "$EVERY" \
+  --voxel-size "$VOXEL" > "$OUT/baseline.json"
 BASE_SPF=$(python3 -c "import json; print('%.3f' % json.load(open('$OUT/baseline.json'))['s_per_frame'])")
 BASE_N=$(python3 -c "import json; print(json.load(open('$OUT/baseline.json'))['frames'])")
 OURS=$(wall_s "$OUT/integrate.time")
@@ -47,7 +50,7 @@ cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
   echo "### Integrate benchmark ($(date -u +%Y-%m-%d), $(nproc) cores, $cpu)"
   echo
   echo "\`scenelabel synth --seed 11 --frames $FRAMES\` (1920x1440 HEVC, 256x192 depth, default noise and drift),"
-  echo "imported, then \`scenelabel integrate <scene>\` with default options."
+  echo "imported, then \`scenelabel integrate <scene>\` with default options (voxel size from the depth: $(python3 -c "print('%.1f' % (1000 * $VOXEL))") mm)."
   echo
   echo "| stage | seconds |"
   echo "|---|---|"
@@ -72,7 +75,7 @@ cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
   echo '```'
   echo
   echo "Stray's method (\`bench/stray_baseline.cc\`: Open3D ScalableTSDFVolume, depth upsampled to 1920x1440 by nearest"
-  echo "neighbour, our refined poses, the same voxel, truncation and depth range), $BASE_N frames (every ${EVERY}. of the"
+  echo "neighbour, our refined poses, the same voxel ($(python3 -c "print('%.1f' % (1000 * $VOXEL))") mm), truncation and depth range), $BASE_N frames (every ${EVERY}. of the"
   echo "same capture): $BASE_SPF s per frame, peak RSS $(peak_rss_mb "$OUT/baseline.time") MB."
   printf "For all %d frames: %.1f s, **%.1fx** our wall time, although it estimates no poses.\n" "$FRAMES" "$BASE_TOTAL" "$RATIO"
   echo
