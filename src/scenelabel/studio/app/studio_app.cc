@@ -188,6 +188,7 @@ class StudioWindow {
         &camera_, [this]() -> StudioController& { return Controller(); },
         [this] { return ControllerReady(); }, document_.get(), &view_);
     up_ = SceneUp(layout_, &gravity_aligned_);
+    up_from_ = UpSource();
     if (fs::exists(layout_.TrajectoryLog())) poses_ = ReadTrajectoryLog(layout_.TrajectoryLog());
     if (fs::exists(layout_.FramesCsv())) records_ = ReadFramesCsv(layout_.FramesCsv());
     if (fs::exists(layout_.Intrinsics())) intrinsics_ = ReadCameraIntrinsics(layout_.Intrinsics());
@@ -567,12 +568,17 @@ class StudioWindow {
 
   // The scene's up and where it came from; U over a horizontal surface sets it (no gravity only).
   void UpLine() {
-    if (ControllerReady()) up_ = Controller().up();
-    const char* from = gravity_aligned_           ? "gravity"
-                       : fs::exists(layout_.Up()) ? "up.json"
-                                                  : "camera";
-    ImGui::TextDisabled("up %.2f %.2f %.2f (%s)", up_.x(), up_.y(), up_.z(), from);
+    // Where up came from changes only with up itself: the file is looked at then, not per frame.
+    if (ControllerReady() && Controller().up() != up_) {
+      up_ = Controller().up();
+      up_from_ = UpSource();
+    }
+    ImGui::TextDisabled("up %.2f %.2f %.2f (%s)", up_.x(), up_.y(), up_.z(), up_from_);
     if (!gravity_aligned_) ImGui::TextDisabled("U over a horizontal surface: set up");
+  }
+
+  const char* UpSource() const {
+    return gravity_aligned_ ? "gravity" : fs::exists(layout_.Up()) ? "up.json" : "camera";
   }
 
   // The tool buttons and the class list (with each class's box count).
@@ -898,6 +904,7 @@ class StudioWindow {
   bool gravity_aligned_ = false;
   float accept_score_ = 0.5f;  // the proposals panel's "accept all above score"
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitY();
+  const char* up_from_ = "camera";  // where up_ came from (UpSource), redone when up_ changes
   std::vector<Rigid3d> poses_;
   std::vector<FrameRecord> records_;
   CameraIntrinsics intrinsics_;
