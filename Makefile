@@ -43,6 +43,7 @@ bench: build
 	@bash bench/label_speed.sh $(SCENELABEL)
 	@bash bench/label_accuracy.sh $(SCENELABEL) all
 	@bash bench/studio.sh $(SCENELABEL)
+	@bash bench/studio_efficiency.sh $(SCENELABEL) test
 	@bash bench/batch.sh $(SCENELABEL)
 
 format:

@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Scores {
-  std::vector<double> click, segment, prior;
+  std::vector<double> click, segment, prior, any, any_class;
 };
 
 double Mean(const std::vector<double>& v) {
@@ -74,7 +74,7 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
     // The capture's camera that sees the aim point first (nothing else in between); where none
     // does (the middle of a scooter's box is air), the nearest point of a grid over the box that
     // one does: the user clicks on the object, near its middle.
-    double click = 0, segment = 0, with_prior = 0;
+    double click = 0, segment = 0, with_prior = 0, any_iou = 0, any_class = 0;
     std::optional<SurfaceHit> hit;
     for (const Eigen::Vector3d& offset : AimOffsets()) {
       const Eigen::Vector3d point = aim + t.rotation * offset.cwiseProduct(t.dimensions);
@@ -103,6 +103,12 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
       segment = seg ? BoxIou3d(seg->box, t) : 0.0;
       const auto pri = FitSegment(graph, segments, hit->triangle, up, c ? &prior : nullptr, fo);
       with_prior = pri ? BoxIou3d(pri->box, t) : 0.0;
+      std::vector<Eigen::Vector3d> sizes;
+      for (const ClassInfo& ci : metadata.classes) sizes.push_back(ci.size);
+      int guessed = -1;
+      const auto any = FitSegmentAnyClass(graph, segments, hit->triangle, up, sizes, &guessed, fo);
+      any_iou = any ? BoxIou3d(any->box, t) : 0.0;
+      any_class = guessed >= 0 && metadata.classes[guessed].class_id == object.class_id;
       if (std::getenv("STUDIO_FIT_DEBUG") && pri) {
         const Eigen::Vector3d d = pri->box.dimensions, e = t.dimensions;
         std::fprintf(stderr,
@@ -117,6 +123,8 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
     s.click.push_back(click);
     s.segment.push_back(segment);
     s.prior.push_back(with_prior);
+    s.any.push_back(any_iou);
+    s.any_class.push_back(any_class);
     std::fprintf(stderr, "%s %s: %.3f %.3f %.3f\n", scene.filename().c_str(),
                  c ? c->name.c_str() : "?", click, segment, with_prior);
   }
@@ -140,17 +148,21 @@ int main(int argc, char** argv) {
   std::map<std::string, Scores> by_class;
   for (const fs::path& scene : scenes) FitScene(scene, upper, &by_class);
   std::printf(
-      "| object class | objects | region growing | segment | segment + class size |\n"
-      "|---|---|---|---|---|\n");
+      "| object class | objects | region growing | segment | segment + class size | segment + "
+      "best class size (class right) |\n"
+      "|---|---|---|---|---|---|\n");
   Scores all;
   for (const auto& [name, s] : by_class) {
-    std::printf("| %s | %zu | %.3f | %.3f | %.3f |\n", name.c_str(), s.click.size(), Mean(s.click),
-                Mean(s.segment), Mean(s.prior));
+    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f (%.2f) |\n", name.c_str(), s.click.size(),
+                Mean(s.click), Mean(s.segment), Mean(s.prior), Mean(s.any), Mean(s.any_class));
     all.click.insert(all.click.end(), s.click.begin(), s.click.end());
     all.segment.insert(all.segment.end(), s.segment.begin(), s.segment.end());
     all.prior.insert(all.prior.end(), s.prior.begin(), s.prior.end());
+    all.any.insert(all.any.end(), s.any.begin(), s.any.end());
+    all.any_class.insert(all.any_class.end(), s.any_class.begin(), s.any_class.end());
   }
-  std::printf("| **all** | %zu | %.3f | %.3f | %.3f |\n", all.click.size(), Mean(all.click),
-              Mean(all.segment), Mean(all.prior));
+  std::printf("| **all** | %zu | %.3f | %.3f | %.3f | %.3f (%.2f) |\n", all.click.size(),
+              Mean(all.click), Mean(all.segment), Mean(all.prior), Mean(all.any),
+              Mean(all.any_class));
   return 0;
 }

@@ -84,6 +84,33 @@ TEST(FitE2E, ARayOntoEachObjectFitsItsTrueBoxWithTheClassAskedFor) {
   EXPECT_EQ(ReadTextFile(scene / "annotations.json"), before);  // fit only prints
 }
 
+// Without --class the fit takes the class whose metadata size fits the object best, as the
+// studio's automatic class does.
+TEST(FitE2E, WithoutAClassTheSizeThatFitsGivesTheClass) {
+  TempDir dir;
+  const std::string error = testing::MakeSynthScene(dir.path(), 4, 40);
+  ASSERT_TRUE(error.empty()) << error;
+  const fs::path scene = dir.path() / "ds" / "cap";
+  const Annotations truth = ReadAnnotations(SceneLayout(scene).GroundTruth().Boxes());
+  const SceneLayout layout(scene);
+  const ScenePicker picker(ReadMesh(layout.IntegratedMesh()));
+  const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
+  const DatasetMetadata metadata = ReadMetadata(layout.FindMetadata());
+  ASSERT_GE(metadata.classes.size(), 2u);
+  int right = 0;
+  for (const BoxAnnotation& object : truth.boxes) {
+    const std::optional<ViewRay> ray = RayFromACamera(picker, poses, object.box);
+    ASSERT_TRUE(ray);
+    const CliResult r = RunCli({"fit", scene.string(), "--ray", RayText(*ray)});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const int class_id = nlohmann::json::parse(r.out).at("class_id").get<int>();
+    EXPECT_NE(metadata.Find(class_id), nullptr) << class_id;
+    right += class_id == object.class_id;
+  }
+  std::printf("%d of %zu classes right\n", right, truth.boxes.size());
+  EXPECT_GE(right + 1, static_cast<int>(truth.boxes.size()));  // 5 of 5 when written
+}
+
 TEST(FitE2E, BadInputGivesOneLineAndExit2) {
   TempDir dir;
   const std::string error = testing::MakeSynthScene(dir.path(), 4, 40);

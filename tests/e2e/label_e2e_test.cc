@@ -133,6 +133,19 @@ TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
   EXPECT_GT(scores["mask_iou_mean"].get<double>(), 0.85);
   EXPECT_GT(scores["box_iou_mean"].get<double>(), 0.85);
   EXPECT_EQ(scores["classes"].size(), 5u);
+  // Per object: each matched to its own label instance; their samples make up the mean.
+  ASSERT_EQ(scores["objects"].size(), 5u);
+  std::set<int> matched;
+  double weighted = 0;
+  int samples = 0;
+  for (const nlohmann::json& o : scores["objects"]) {
+    EXPECT_GE(o["label_value"].get<int>(), 1) << o.dump();
+    matched.insert(o["label_value"].get<int>());
+    samples += o["samples"].get<int>();
+    weighted += o["samples"].get<int>() * o["mask_iou_mean"].get<double>();
+  }
+  EXPECT_EQ(matched.size(), 5u);
+  EXPECT_NEAR(weighted / samples, scores["mask_iou_mean"].get<double>(), 1e-9);
   // The table prints every class.
   const CliResult table = RunCli({"eval", "labels", scene.string()});
   for (const char* name : {"box", "bottle", "pole", "pouf", "stool", "all"})

@@ -89,5 +89,39 @@ TEST_F(StudioE2E, MouseAndKeysPlaceABoxOnAnObjectAndSave) {
   EXPECT_FALSE(fs::exists(scene / "annotations.autosave.json"));
 }
 
+// Tab and Enter through the proposals with real keys, the X focus left as Xvfb has it: each Tab
+// selects the next, each Enter accepts it. (On a clutter scene ImGui once took the second Tab to
+// focus the panel's score slider, which then swallowed every key; this small scene does not
+// always show that, the efficiency benchmark did.)
+TEST_F(StudioE2E, TabAndEnterAcceptProposalsWithRealKeys) {
+  const fs::path scene = Scene();
+  const Annotations truth = ReadAnnotations(scene / "ground_truth" / "boxes.json");
+  ASSERT_GE(truth.boxes.size(), 3u);
+  Annotations start;
+  for (size_t i = 0; i < 3; ++i) {
+    ProposalAnnotation p;
+    p.box = truth.boxes[i];
+    p.score = 0.9 - 0.2 * static_cast<double>(i);
+    start.proposals.push_back(p);
+  }
+  WriteAnnotations(scene / "annotations.json", start);
+  const Eigen::Vector3d c = truth.boxes[0].box.center;
+  const std::string look =
+      FormatDouble(c.x()) + "," + FormatDouble(c.y()) + "," + FormatDouble(c.z());
+  const CliResult r =
+      RunShell("bash " + Quote((testing::SourceDir() / "tests/e2e/studio_xvfb.sh").string()) + " " +
+               Quote(testing::CliBinary()) + " " + Quote(scene.string()) + " " + Quote(look) +
+               " 2.0 keys:Tab,Return,Tab,Return");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const Annotations saved = ReadAnnotations(scene / "annotations.json");
+  fs::remove(scene / "annotations.json");
+  fs::remove(scene / "annotations.json.bak");
+  ASSERT_EQ(saved.boxes.size(), 2u);
+  ASSERT_EQ(saved.proposals.size(), 1u);
+  EXPECT_LT((saved.boxes[0].box.center - truth.boxes[0].box.center).norm(), 1e-6);
+  EXPECT_LT((saved.boxes[1].box.center - truth.boxes[1].box.center).norm(), 1e-6);
+  EXPECT_NEAR(saved.proposals[0].score, 0.5, 1e-9);
+}
+
 }  // namespace
 }  // namespace scenelabel

@@ -192,6 +192,14 @@ void AddLabels(CLI::App* eval) {
                               {"box_iou_mean", c.box_iou_mean},
                               {"box_iou_std", c.box_iou_std}});
     }
+    j["objects"] = nlohmann::json::array();
+    for (const ObjectScore& o : r.objects)
+      j["objects"].push_back({{"gt_value", o.gt_value},
+                              {"class_id", o.class_id},
+                              {"label_value", o.label_value},
+                              {"samples", o.samples},
+                              {"mask_iou_mean", o.mask_iou_mean},
+                              {"box_iou_mean", o.box_iou_mean}});
     std::printf("%s\n", j.dump(2).c_str());
   });
 }

@@ -24,6 +24,8 @@ void AddStudioCommand(CLI::App& app) {
   cmd->add_option("--look-at", args->look_at, "Start looking at x,y,z (scene coordinates)");
   cmd->add_option("--distance", args->options.distance, "... from this distance, metres");
   cmd->add_flag("--preview", args->options.show_preview, "Open the frame preview panel");
+  cmd->add_flag("--log-status", args->options.log_status,
+                "Print every new status line to stderr (for scripts and bug reports)");
   cmd->add_option("--report-frames", args->options.report_frames,
                   "Print the mean frame time over this many frames, then exit (benchmarks)");
   cmd->callback([args]() {

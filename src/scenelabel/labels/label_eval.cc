@@ -236,10 +236,16 @@ std::map<int, int> GroundTruthClasses(const fs::path& gt_instances) {
 }
 
 // Adds one frame's objects to the per-class and overall scores.
+// The scores so far: per class, per ground-truth object (instance PNGs only), all.
+struct Scores {
+  std::map<int, Accumulator> by_class, by_object;
+  std::map<int, int> object_class;
+  Accumulator all;
+};
+
 void ScoreFrame(const FrameStats& s, const std::map<int, int>& sequence_match,
                 const std::map<int, Instance>& instances, const std::map<int, int>& gt_classes,
-                const LabelEvalOptions& options, std::map<int, Accumulator>* by_class,
-                Accumulator* all) {
+                const LabelEvalOptions& options, Scores* scores) {
   const bool labelme = !options.labelme.empty();
   std::set<int> used;
   for (const auto& [g, region] : s.gt) {
@@ -264,18 +270,36 @@ void ScoreFrame(const FrameStats& s, const std::map<int, int>& sequence_match,
       mask_iou = inter / double(region.area + pred->second.area - inter);
       box_iou = BoxIou(region.box, pred->second.box);
     }
-    (*by_class)[class_id].Add(mask_iou, box_iou);
-    all->Add(mask_iou, box_iou);
+    scores->by_class[class_id].Add(mask_iou, box_iou);
+    scores->all.Add(mask_iou, box_iou);
+    if (!labelme) {
+      scores->by_object[g].Add(mask_iou, box_iou);
+      scores->object_class[g] = class_id;
+    }
   }
 }
 
-void Summarize(const std::map<int, Accumulator>& by_class, const Accumulator& all,
+void Summarize(const Scores& scores, const std::map<int, int>& sequence_match,
                const std::map<int, Instance>& instances, LabelEvalResult* result) {
   auto score = [](const Accumulator& a, ClassScore* c) {
     c->samples = static_cast<int>(a.mask.size());
     MeanStd(a.mask, &c->mask_iou_mean, &c->mask_iou_std);
     MeanStd(a.box, &c->box_iou_mean, &c->box_iou_std);
   };
+  const std::map<int, Accumulator>& by_class = scores.by_class;
+  for (const auto& [g, acc] : scores.by_object) {
+    ObjectScore o;
+    o.gt_value = g;
+    o.class_id = scores.object_class.at(g);
+    const auto m = sequence_match.find(g);
+    o.label_value = m == sequence_match.end() ? -1 : m->second;
+    ClassScore c;
+    score(acc, &c);
+    o.samples = c.samples;
+    o.mask_iou_mean = c.mask_iou_mean;
+    o.box_iou_mean = c.box_iou_mean;
+    result->objects.push_back(o);
+  }
   for (const auto& [class_id, acc] : by_class) {
     ClassScore c;
     c.class_id = class_id;
@@ -289,7 +313,7 @@ void Summarize(const std::map<int, Accumulator>& by_class, const Accumulator& al
     result->mean_of_classes_box += c.box_iou_mean / static_cast<double>(by_class.size());
   }
   result->all.name = "all";
-  score(all, &result->all);
+  score(scores.all, &result->all);
 }
 
 }  // namespace
@@ -322,19 +346,18 @@ LabelEvalResult EvaluateLabels(const fs::path& scene, const LabelEvalOptions& op
       labelme ? std::map<int, int>() : MatchOverSequence(stats);
   const std::map<int, int> gt_classes =
       labelme ? std::map<int, int>() : GroundTruthClasses(options.gt_instances);
-  std::map<int, Accumulator> by_class;
-  Accumulator all;
+  Scores scores;
   LabelEvalResult result;
   for (const FrameStats& s : stats) {
     if (labelme && s.gt.empty() && s.gt_class.empty()) continue;
     ++result.frames;
-    ScoreFrame(s, sequence_match, instances, gt_classes, options, &by_class, &all);
+    ScoreFrame(s, sequence_match, instances, gt_classes, options, &scores);
   }
-  if (all.mask.empty())
+  if (scores.all.mask.empty())
     throw InputError(gt_dir.string(), "",
                      "expected ground-truth objects of at least " +
                          std::to_string(options.min_pixels) + " pixels");
-  Summarize(by_class, all, instances, &result);
+  Summarize(scores, sequence_match, instances, &result);
   return result;
 }
 

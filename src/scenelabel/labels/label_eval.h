@@ -38,11 +38,20 @@ struct ClassScore {
   double box_iou_mean = 0, box_iou_std = 0;
 };
 
+// One ground-truth object (instance PNGs): its value there, its class, the label instance value
+// it was matched to over the sequence (-1: none), its frames and mean IoUs.
+struct ObjectScore {
+  int gt_value = 0, class_id = -1, label_value = -1;
+  int samples = 0;
+  double mask_iou_mean = 0, box_iou_mean = 0;
+};
+
 struct LabelEvalResult {
   int frames = 0;
-  std::vector<ClassScore> classes;  // by class id
-  ClassScore all;                   // every sample
-  double mean_of_classes_mask = 0;  // mean over classes of the class means
+  std::vector<ClassScore> classes;   // by class id
+  std::vector<ObjectScore> objects;  // by ground-truth value; empty for LabelMe ground truth
+  ClassScore all;                    // every sample
+  double mean_of_classes_mask = 0;   // mean over classes of the class means
   double mean_of_classes_box = 0;
 };
 

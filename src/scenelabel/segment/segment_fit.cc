@@ -205,7 +205,7 @@ SegmentFit FitAtLevel(const SurfaceGraph& graph, const SceneSegments& segments, 
 // sixth, until the level or the size is out of bounds.
 SegmentFit FitWithPrior(const SurfaceGraph& graph, const SceneSegments& segments, int triangle,
                         const Eigen::Vector3d& up, const Eigen::Vector3d& prior,
-                        const SegmentFitOptions& o) {
+                        const SegmentFitOptions& o, double* score_out = nullptr) {
   UprightExtent extent(graph, segments, up, o);
   const std::vector<int> chain = segments.Ancestors(triangle);
   const double too_big = 3.0 * prior.maxCoeff();
@@ -233,6 +233,7 @@ SegmentFit FitWithPrior(const SurfaceGraph& graph, const SceneSegments& segments
   }
   if (best.top_cover < o.unseen_max_top_cover)
     FillUnseenSide(best.mean_normal, prior, o, &best.fit.box);
+  if (score_out) *score_out = best_score;
   return best.fit;
 }
 
@@ -325,6 +326,31 @@ std::optional<SegmentFit> FitSegment(const SurfaceGraph& graph, const SceneSegme
   if (prior_size && prior_size->minCoeff() > 0)
     return FitWithPrior(graph, segments, triangle, up, *prior_size, options);
   return FitAtLevel(graph, segments, segments.NodeAt(triangle, options.level), up, options);
+}
+
+std::optional<SegmentFit> FitSegmentAnyClass(const SurfaceGraph& graph,
+                                             const SceneSegments& segments, int triangle,
+                                             const Eigen::Vector3d& up,
+                                             const std::vector<Eigen::Vector3d>& class_sizes,
+                                             int* class_index, const SegmentFitOptions& options) {
+  options.Validate();
+  *class_index = -1;
+  if (triangle < 0 || triangle >= graph.size() || segments.support[triangle] >= 0)
+    return std::nullopt;
+  std::optional<SegmentFit> best;
+  double best_score = 1e18;
+  for (size_t c = 0; c < class_sizes.size(); ++c) {
+    if (!(class_sizes[c].minCoeff() > 0)) continue;
+    double score = 0;
+    SegmentFit fit = FitWithPrior(graph, segments, triangle, up, class_sizes[c], options, &score);
+    if (score < best_score) {
+      best_score = score;
+      best = fit;
+      *class_index = static_cast<int>(c);
+    }
+  }
+  if (!best) return FitSegment(graph, segments, triangle, up, nullptr, options);
+  return best;
 }
 
 }  // namespace scenelabel

@@ -60,6 +60,17 @@ std::optional<SegmentFit> FitSegment(const SurfaceGraph& graph, const SceneSegme
 SegmentFit FitNode(const SurfaceGraph& graph, const SceneSegments& segments, int node,
                    const Eigen::Vector3d& up, const SegmentFitOptions& options = {});
 
+// Shift+click with the class left to the fit: FitSegment with each class's size as the prior in
+// turn, keeping the fit whose score (size mismatch to that class + level_weight * level) is
+// lowest, and that class (*class_index, into class_sizes; -1 when no class has a size, and then
+// the fit has no prior).
+std::optional<SegmentFit> FitSegmentAnyClass(const SurfaceGraph& graph,
+                                             const SceneSegments& segments, int triangle,
+                                             const Eigen::Vector3d& up,
+                                             const std::vector<Eigen::Vector3d>& class_sizes,
+                                             int* class_index,
+                                             const SegmentFitOptions& options = {});
+
 // The studio's walk up (step > 0) or down (step < 0) the segment hierarchy at a fit's click: along
 // the ancestors of `triangle` from `node` (one of them), the nearest larger or smaller segment
 // whose box has an extent at least `min_change` (relative) larger or smaller than `current`'s.

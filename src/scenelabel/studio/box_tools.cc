@@ -78,6 +78,17 @@ std::optional<SegmentFit> FitObjectAtHit(const ScenePicker& picker, const Surfac
   return FitSegment(picker.Graph(), picker.Segments(), hit.triangle, up, class_size);
 }
 
+std::optional<SegmentFit> FitObjectAnyClassAtHit(const ScenePicker& picker, const SurfaceHit& hit,
+                                                 const Eigen::Vector3d& up,
+                                                 const std::vector<Eigen::Vector3d>& class_sizes,
+                                                 int* class_index) {
+  *class_index = -1;
+  if (hit.triangle < 0 || hit.triangle >= static_cast<int>(picker.mesh().triangles.size()))
+    return std::nullopt;
+  return FitSegmentAnyClass(picker.Graph(), picker.Segments(), hit.triangle, up, class_sizes,
+                            class_index);
+}
+
 void ScenePicker::Neighbours(int t, std::vector<int>* out) const {
   out->clear();
   for (int c = 0; c < 3; ++c) {

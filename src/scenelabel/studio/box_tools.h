@@ -83,6 +83,12 @@ std::optional<SegmentFit> FitObjectAtHit(const ScenePicker& picker, const Surfac
                                          const Eigen::Vector3d& up,
                                          const Eigen::Vector3d* class_size);
 
+// The same with the class left to the fit (FitSegmentAnyClass): *class_index into class_sizes.
+std::optional<SegmentFit> FitObjectAnyClassAtHit(const ScenePicker& picker, const SurfaceHit& hit,
+                                                 const Eigen::Vector3d& up,
+                                                 const std::vector<Eigen::Vector3d>& class_sizes,
+                                                 int* class_index);
+
 // Intersection over union of two boxes' volumes (an 80^3 grid estimate, within about 0.02).
 double BoxIou3d(const OrientedBox& a, const OrientedBox& b);
 

@@ -49,7 +49,20 @@ std::string StudioController::SelectAt(const ViewRay& ray) {
   const Annotations& a = document_->annotations();
   Selection best;
   double best_t = 1e18;
-  for (size_t i = 0; i < a.boxes.size(); ++i) {
+  // The object clicked: the smallest box around the surface point under the cursor (in clutter
+  // the boxes overlap, and another's may be nearer along the ray); else the nearest box the ray
+  // meets.
+  const std::optional<SurfaceHit> hit = picker_->Pick(ray);
+  double smallest = 1e18;
+  for (size_t i = 0; hit && i < a.boxes.size(); ++i) {
+    const double volume = a.boxes[i].box.Volume();
+    if (a.boxes[i].box.Contains(hit->point, 0.01) && volume < smallest) {
+      smallest = volume;
+      best = {ItemKind::kBox, static_cast<int>(i)};
+      best_t = (hit->point - ray.origin).norm();
+    }
+  }
+  for (size_t i = 0; best.kind == ItemKind::kNone && i < a.boxes.size(); ++i) {
     const auto t = RayBoxDistance(ray, a.boxes[i].box);
     if (t && *t < best_t) {
       best_t = *t;
@@ -75,14 +88,14 @@ std::string StudioController::Click(const ViewRay& ray, bool shift) {
   const std::optional<SurfaceHit> hit = picker_->Pick(ray);
   if (!hit) return "no surface under the cursor";
   Annotations a = document_->annotations();
-  const int class_id = document_->current_class();
+  const int class_id = document_->ClassForNewItems();
   switch (tool_) {
     case Tool::kBox: {
       BoxAnnotation box;
       box.class_id = class_id;
       std::string what = "add box";
       if (shift) {
-        const std::optional<SegmentFit> fit = FitAt(*hit, class_id);
+        const std::optional<SegmentFit> fit = FitNewBox(*hit, &box.class_id);
         if (!fit) return "that is the supporting surface: click the object";
         box.box = fit->box;
         what = "add fitted box";
@@ -93,7 +106,7 @@ std::string StudioController::Click(const ViewRay& ray, bool shift) {
       }
       a.boxes.push_back(box);
       document_->Edit(what, a, {ItemKind::kBox, static_cast<int>(a.boxes.size()) - 1});
-      return what + " (" + document_->ClassName(class_id) + ")";
+      return what + " (" + document_->ClassName(box.class_id) + ")";
     }
     case Tool::kKeypoint: {
       KeypointAnnotation k;
@@ -156,6 +169,46 @@ std::optional<SegmentFit> StudioController::FitAt(const SurfaceHit& hit, int cla
   return FitObjectAtHit(*picker_, hit, up_, info ? &info->size : nullptr);
 }
 
+namespace {
+
+bool SameBox(const OrientedBox& a, const OrientedBox& b) {
+  return (a.center - b.center).norm() < 1e-9 && (a.dimensions - b.dimensions).norm() < 1e-9 &&
+         a.rotation.angularDistance(b.rotation) < 1e-9;
+}
+
+}  // namespace
+
+std::optional<SegmentFit> StudioController::FitNewBox(const SurfaceHit& hit, int* class_id) const {
+  *class_id = document_->ClassForNewItems();
+  if (document_->current_class() != AnnotationDocument::kAutoClass) return FitAt(hit, *class_id);
+  const std::vector<ClassInfo>& classes = document_->metadata().classes;
+  std::vector<Eigen::Vector3d> sizes;
+  sizes.reserve(classes.size());
+  for (const ClassInfo& c : classes) sizes.push_back(c.size);
+  int index = -1;
+  std::optional<SegmentFit> fit = FitObjectAnyClassAtHit(*picker_, hit, up_, sizes, &index);
+  if (index >= 0) *class_id = classes[index].class_id;
+  return fit;
+}
+
+bool StudioController::RefitWithClass(int index, int class_id) {
+  const Annotations& now = document_->annotations();
+  if (index != walk_.box || walk_.shown.size() != 1 ||
+      index >= static_cast<int>(now.boxes.size()) ||
+      !SameBox(walk_.shown.front().second, now.boxes[index].box))
+    return false;
+  SurfaceHit hit;
+  hit.triangle = walk_.triangle;
+  const std::optional<SegmentFit> fit = FitAt(hit, class_id);
+  if (!fit) return false;
+  Annotations a = now;
+  a.boxes[index].box = fit->box;
+  a.boxes[index].class_id = class_id;
+  document_->Edit("set class and fit", a, {ItemKind::kBox, index});
+  StartWalk(index, walk_.triangle, *fit);
+  return true;
+}
+
 std::string StudioController::FitSelected(const ViewRay& ray_to_box) {
   const Selection s = document_->selection();
   if (s.kind != ItemKind::kBox) return "select a box first";
@@ -201,15 +254,6 @@ void StudioController::StartWalk(int box, int triangle, const SegmentFit& fit) {
   walk_.triangle = triangle;
   walk_.shown = {{fit.node, fit.box}};
 }
-
-namespace {
-
-bool SameBox(const OrientedBox& a, const OrientedBox& b) {
-  return (a.center - b.center).norm() < 1e-9 && (a.dimensions - b.dimensions).norm() < 1e-9 &&
-         a.rotation.angularDistance(b.rotation) < 1e-9;
-}
-
-}  // namespace
 
 std::string StudioController::WalkFit(int step) {
   const Selection s = document_->selection();
@@ -275,18 +319,21 @@ std::string StudioController::DuplicateSelected() {
 }
 
 std::string StudioController::SetClassOfSelected(int class_id) {
-  document_->SetCurrentClass(class_id);
   const Selection s = document_->selection();
   Annotations a = document_->annotations();
   if (s.kind == ItemKind::kProposal) return AcceptSelectedProposal(class_id);
+  if (s.kind == ItemKind::kBox && RefitWithClass(s.index, class_id))
+    return "class " + document_->ClassName(class_id) + ", fitted to its size";
   if (s.kind == ItemKind::kBox)
     a.boxes[s.index].class_id = class_id;
   else if (s.kind == ItemKind::kKeypoint)
     a.keypoints[s.index].class_id = class_id;
   else if (s.kind == ItemKind::kRectangle)
     a.rectangles[s.index].class_id = class_id;
-  else
+  else {
+    document_->SetCurrentClass(class_id);
     return "class " + document_->ClassName(class_id) + " for new items";
+  }
   document_->Edit("set class", a, s);
   return "class " + document_->ClassName(class_id);
 }
@@ -295,8 +342,17 @@ std::string StudioController::CycleProposal(int step) {
   const int n = static_cast<int>(document_->annotations().proposals.size());
   if (n == 0) return "no proposals (run `scenelabel propose`)";
   const Selection s = document_->selection();
-  const int from = s.kind == ItemKind::kProposal ? s.index : (step > 0 ? -1 : n);
-  const int index = ((from + step) % n + n) % n;
+  int index = 0;
+  if (s.kind == ItemKind::kProposal) {
+    index = ((s.index + step) % n + n) % n;
+  } else if (proposal_cursor_ >= 0) {
+    // After an accept: the proposal that followed the accepted one (it took its place), or the
+    // one before it.
+    index = ((proposal_cursor_ + (step > 0 ? 0 : -1)) % n + n) % n;
+  } else {
+    index = step > 0 ? 0 : n - 1;
+  }
+  proposal_cursor_ = -1;
   document_->Select({ItemKind::kProposal, index});
   const ProposalAnnotation& p = document_->annotations().proposals[index];
   return "proposal " + std::to_string(index + 1) + " of " + std::to_string(n) + ": " +
@@ -311,6 +367,7 @@ std::string StudioController::AcceptSelectedProposal(std::optional<int> class_id
   if (class_id) box.class_id = *class_id;
   a.proposals.erase(a.proposals.begin() + s.index);
   a.boxes.push_back(box);
+  proposal_cursor_ = s.index;
   document_->Edit("accept proposal", a, {ItemKind::kBox, static_cast<int>(a.boxes.size()) - 1});
   return "accepted proposal as " + document_->ClassName(box.class_id);
 }

@@ -26,7 +26,9 @@ class StudioController {
   // A left click along `ray` (shift held or not); returns a status line for the window.
   std::string Click(const ViewRay& ray, bool shift);
 
-  // Box operations on the selection; they return a status line.
+  // Box operations on the selection; they return a status line. SetClassOfSelected with nothing
+  // selected sets the class for new items; on a box just fitted (Shift+click, no walk or edit
+  // since) it fits the box again with that class's size.
   std::string FitSelected(const ViewRay& ray_to_box);
   std::string DeleteSelected();
   std::string DuplicateSelected();
@@ -34,6 +36,8 @@ class StudioController {
   // Proposals (`scenelabel propose`): Tab / Shift+Tab select the next / previous one (step +1 or
   // -1); Enter accepts the selected one into the boxes (with `class_id`, or its guessed class),
   // a digit accepts it with that class (SetClassOfSelected), Del rejects it (DeleteSelected).
+  // After an accept, Tab goes on with the proposal that followed the accepted one (Shift+Tab the
+  // one before it), so Tab, Enter, Tab, Enter walks the list once.
   // Every accept and reject is one undoable edit; so is accepting all above a score.
   std::string CycleProposal(int step);
   std::string AcceptSelectedProposal(std::optional<int> class_id = std::nullopt);
@@ -73,6 +77,12 @@ class StudioController {
   std::string SelectAt(const ViewRay& ray);
   // The fit under a hit, with the class's metadata size (if any) as the prior.
   std::optional<SegmentFit> FitAt(const SurfaceHit& hit, int class_id) const;
+  // The Shift+click fit with the class for new items; *class_id: the box's class (the best
+  // fitting one when the class for new items is automatic).
+  std::optional<SegmentFit> FitNewBox(const SurfaceHit& hit, int* class_id) const;
+  // A digit right after a fit (the box still as fitted): the box fitted again with that class's
+  // size as the prior, with the class, as one edit. False when the box is not such a fit.
+  bool RefitWithClass(int index, int class_id);
   void StartWalk(int box, int triangle, const SegmentFit& fit);
   // The boxes a walk has shown, with their segments; the walk goes on from the one box `box_`
   // of the document equals.
@@ -88,6 +98,7 @@ class StudioController {
   bool gravity_aligned_;
   Tool tool_ = Tool::kBox;
   std::vector<SurfaceHit> rectangle_points_;
+  int proposal_cursor_ = -1;  // where the last accepted proposal was in the list, or -1
   int drag_index_ = -1;
   DragMode drag_mode_ = DragMode::kMove;
   OrientedBox drag_start_, drag_box_;

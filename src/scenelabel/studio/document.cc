@@ -16,6 +16,12 @@ AnnotationDocument::AnnotationDocument(const fs::path& scene)
   const fs::path metadata = SceneLayout(scene).FindMetadata();
   if (!metadata.empty()) metadata_ = ReadMetadata(metadata);
   if (!metadata_.classes.empty()) current_class_ = metadata_.classes.front().class_id;
+  if (metadata_.classes.size() >= 2) current_class_ = kAutoClass;
+}
+
+int AnnotationDocument::ClassForNewItems() const {
+  if (current_class_ != kAutoClass) return current_class_;
+  return metadata_.classes.empty() ? 0 : metadata_.classes.front().class_id;
 }
 
 fs::path AnnotationDocument::AutosavePath() const { return scene_ / "annotations.autosave.json"; }

@@ -59,9 +59,14 @@ class AnnotationDocument {
   void RestoreAutosave();
   void DiscardAutosave();
 
-  // The class used for new items and its default size.
+  // The class for new items: kAutoClass (the default when metadata.json lists two or more
+  // classes: a Shift+click fit takes the class whose size fits best; other new items the first
+  // class), or one the user picked.
+  static constexpr int kAutoClass = -1;
   int current_class() const { return current_class_; }
   void SetCurrentClass(int class_id) { current_class_ = class_id; }
+  // current_class(), with kAutoClass as the first class (0 without metadata).
+  int ClassForNewItems() const;
   Eigen::Vector3d ClassSize(int class_id) const;
   std::string ClassName(int class_id) const;
 
@@ -82,7 +87,7 @@ class AnnotationDocument {
   long long generation_ = 0, saved_generation_ = 0, next_generation_ = 1;
   double last_autosave_s_ = -1e18;
   long long autosaved_generation_ = 0;
-  int current_class_ = 0;
+  int current_class_ = 0;  // or kAutoClass
 };
 
 }  // namespace scenelabel

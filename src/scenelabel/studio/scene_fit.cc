@@ -115,14 +115,23 @@ BoxAnnotation FitInScene(const fs::path& scene, const ViewRay& ray, std::optiona
   const std::optional<SurfaceHit> hit = picker.Pick(unit);
   if (!hit)
     throw InputError("--ray", "", "expected a ray that meets the scene's surface; it misses");
-  const std::optional<SegmentFit> fit =
-      FitObjectAtHit(picker, *hit, EstimateSceneUp(layout, picker.Graph(), picker.Segments()),
-                     info ? &info->size : nullptr);
+  const Eigen::Vector3d up = EstimateSceneUp(layout, picker.Graph(), picker.Segments());
+  BoxAnnotation box;
+  box.class_id = class_id.value_or(metadata.classes.empty() ? 0 : metadata.classes[0].class_id);
+  std::optional<SegmentFit> fit;
+  if (!class_id && metadata.classes.size() >= 2) {
+    // No class given: the class whose size fits, as the studio's automatic class does.
+    std::vector<Eigen::Vector3d> sizes;
+    for (const ClassInfo& c : metadata.classes) sizes.push_back(c.size);
+    int index = -1;
+    fit = FitObjectAnyClassAtHit(picker, *hit, up, sizes, &index);
+    if (index >= 0) box.class_id = metadata.classes[index].class_id;
+  } else {
+    fit = FitObjectAtHit(picker, *hit, up, info ? &info->size : nullptr);
+  }
   if (!fit)
     throw InputError("--ray", "",
                      "expected a ray that meets an object; it meets a supporting surface");
-  BoxAnnotation box;
-  box.class_id = class_id.value_or(0);
   box.box = fit->box;
   return box;
 }

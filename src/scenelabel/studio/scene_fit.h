@@ -36,9 +36,10 @@ void StoreUserUp(const SceneLayout& layout, const Eigen::Vector3d& up,
                  const Eigen::Vector3d& point);
 
 // The fitted box under `ray` in an integrated scene, with `class_id` (its metadata size, when
-// metadata.json has the class, is the prior). Throws InputError: no integrated mesh, a class the
-// metadata does not list (when the scene has metadata), a ray that meets no surface or only a
-// support surface.
+// metadata.json has the class, is the prior); without one, and two or more classes in
+// metadata.json, with the class whose size fits best (FitObjectAnyClassAtHit). Throws InputError:
+// no integrated mesh, a class the metadata does not list (when the scene has metadata), a ray that
+// meets no surface or only a support surface.
 BoxAnnotation FitInScene(const std::filesystem::path& scene, const ViewRay& ray,
                          std::optional<int> class_id);
 

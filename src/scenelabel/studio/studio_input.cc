@@ -77,10 +77,54 @@ InputOutcome StudioInput::HandleDigit(int digit, const KeyMods& mods) {
   return out;
 }
 
+// F, T, P and F1-F4: what is shown and from where.
+InputOutcome StudioInput::HandleViewKey(Key key) {
+  InputOutcome out;
+  switch (key) {
+    case Key::kF: {
+      // The selected box fills the view (to see and drag its faces); else the whole scene.
+      const Selection s = document_->selection();
+      if (s.kind == ItemKind::kBox) {
+        Eigen::AlignedBox3d bounds;
+        for (const Eigen::Vector3d& c : document_->annotations().boxes[s.index].box.Corners())
+          bounds.extend(c);
+        camera_->FitTo(bounds);
+        camera_->distance = std::max(0.3, 1.5 * camera_->distance);
+      } else {
+        out.fit_view = true;
+      }
+      break;
+    }
+    case Key::kT:
+      toggles_->show_frusta = !toggles_->show_frusta;
+      break;
+    case Key::kP:
+      toggles_->show_preview = !toggles_->show_preview;
+      break;
+    case Key::kF1:
+      camera_->SetStandardView(StandardView::kTop);
+      break;
+    case Key::kF2:
+      camera_->SetStandardView(StandardView::kFront);
+      break;
+    case Key::kF3:
+      camera_->SetStandardView(StandardView::kSide);
+      break;
+    case Key::kF4:
+      camera_->orthographic = false;
+      break;
+    default:
+      break;
+  }
+  return out;
+}
+
 InputOutcome StudioInput::HandleKey(Key key, const KeyMods& mods) {
   if (mods.ctrl) return HandleCtrlKey(key, mods);
   if (key >= Key::k0 && key <= Key::k9)
     return HandleDigit(static_cast<int>(key) - static_cast<int>(Key::k0), mods);
+  if (key == Key::kF || key == Key::kT || key == Key::kP || (key >= Key::kF1 && key <= Key::kF4))
+    return HandleViewKey(key);
   InputOutcome out;
   switch (key) {
     case Key::kB:
@@ -95,15 +139,6 @@ InputOutcome StudioInput::HandleKey(Key key, const KeyMods& mods) {
     case Key::kV:
       controller_().SetTool(Tool::kSelect);
       break;
-    case Key::kF:
-      out.fit_view = true;
-      break;
-    case Key::kT:
-      toggles_->show_frusta = !toggles_->show_frusta;
-      break;
-    case Key::kP:
-      toggles_->show_preview = !toggles_->show_preview;
-      break;
     case Key::kDelete:
     case Key::kBackspace:
       out.status = controller_().DeleteSelected();
@@ -117,7 +152,17 @@ InputOutcome StudioInput::HandleKey(Key key, const KeyMods& mods) {
       break;
     }
     case Key::kEnter:
-      out.status = controller_().AcceptSelectedProposal();
+      // Shift+Enter: every proposal at or above the panel's score, at once.
+      out.status = mods.shift ? controller_().AcceptProposalsAbove(toggles_->accept_score)
+                              : controller_().AcceptSelectedProposal();
+      break;
+    case Key::kA:
+      document_->SetCurrentClass(AnnotationDocument::kAutoClass);
+      out.status = "class for new items: automatic (a fit takes the class whose size fits)";
+      break;
+    case Key::kEscape:
+      document_->Select(Selection());
+      out.status = "nothing selected";
       break;
     case Key::kU:
       out.status = controller_().SetUpFromSurface(Ray(last_x_, last_y_));
@@ -128,18 +173,6 @@ InputOutcome StudioInput::HandleKey(Key key, const KeyMods& mods) {
       break;
     case Key::kPageDown:
       out.status = controller_().WalkFit(-1);
-      break;
-    case Key::kF1:
-      camera_->SetStandardView(StandardView::kTop);
-      break;
-    case Key::kF2:
-      camera_->SetStandardView(StandardView::kFront);
-      break;
-    case Key::kF3:
-      camera_->SetStandardView(StandardView::kSide);
-      break;
-    case Key::kF4:
-      camera_->orthographic = false;
       break;
     default:
       break;

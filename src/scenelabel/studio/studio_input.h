@@ -24,6 +24,8 @@ enum class Key {
   kT,
   kP,  // tools and views
   kU,  // the surface under the cursor is horizontal
+  kA,  // the class for new items: automatic
+  kEscape,
   kZ,
   kY,
   kS,
@@ -73,13 +75,14 @@ struct ViewToggles {
   bool show_points = false;
   bool show_frusta = true;
   bool show_preview = false;
+  float accept_score = 0.5f;  // Shift+Enter and the proposals panel: accept all at or above it
 };
 
 // What the window must do after an event (all false when the event was fully handled here).
 struct InputOutcome {
   bool save = false;          // Ctrl+S: save, reporting errors in a dialog
   bool request_quit = false;  // Ctrl+Q: quit, asking first when there are unsaved changes
-  bool fit_view = false;      // F: fit the camera to the scene's bounds
+  bool fit_view = false;      // F with no box selected: fit the camera to the scene's bounds
   std::string status;         // a new status line, when not empty
 };
 
@@ -109,6 +112,7 @@ class StudioInput {
   InputOutcome HandleKey(Key key, const KeyMods& mods);
   InputOutcome HandleCtrlKey(Key key, const KeyMods& mods);
   InputOutcome HandleDigit(int digit, const KeyMods& mods);
+  InputOutcome HandleViewKey(Key key);
   InputOutcome Press(const InputEvent& e);
   InputOutcome Release(const InputEvent& e);
   void Move(const InputEvent& e);

@@ -179,6 +179,32 @@ TEST(Document, AutosaveAndRestore) {
   EXPECT_FALSE(doc.HasNewerAutosave());
 }
 
+// The studio opens (and F returns) looking from the side the capture's cameras were on, from
+// about their height: the side of the objects the mesh has.
+TEST(ViewCamera, FitToSceneLooksFromTheCameras) {
+  Eigen::AlignedBox3d bounds(Eigen::Vector3d(-1, 0, -1), Eigen::Vector3d(1, 1, 1));
+  for (const Eigen::Vector3d& up : {Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, -1, 0)}) {
+    std::vector<Rigid3d> cameras;
+    for (double z : {-0.5, 0.0, 0.5})
+      cameras.emplace_back(Eigen::Quaterniond::Identity(),
+                           Eigen::Vector3d(3, 0.5 + 2.5 * up.y(), z));
+    ViewCamera camera;
+    camera.SetUp(up);
+    camera.FitToScene(bounds, cameras);
+    const Eigen::Vector3d offset = camera.Eye() - camera.target;
+    EXPECT_GT(offset.x(), 0.9 * offset.norm() * std::cos(camera.pitch)) << up.transpose();
+    EXPECT_NEAR(std::abs(offset.z()), 0.0, 1e-9);
+    EXPECT_NEAR(camera.pitch, std::atan2(2.5, 3.0), 1e-9);  // as high as the cameras
+    // Without cameras: FitTo alone, the yaw as it was.
+    ViewCamera plain;
+    plain.SetUp(up);
+    const double yaw = plain.yaw;
+    plain.FitToScene(bounds, {});
+    EXPECT_EQ(plain.yaw, yaw);
+    EXPECT_NEAR((plain.target - bounds.center()).norm(), 0.0, 1e-12);
+  }
+}
+
 TEST(ViewCamera, PixelRayHitsWhatItProjectsTo) {
   ViewCamera cam;
   cam.width = 800;
@@ -317,6 +343,42 @@ TEST(Controller, ToolsMakeUndoableEdits) {
   EXPECT_GT(std::abs((r.rotation * Eigen::Vector3d::UnitZ()).y()), 0.99);  // on the floor
 }
 
+// In clutter boxes overlap: a click with the select tool picks the smallest box around the
+// surface point under the cursor, not the box the ray meets first.
+TEST(Controller, SelectPicksTheBoxAroundTheClickedSurface) {
+  TempScene scene;
+  std::vector<OrientedBox> truth;
+  ScenePicker picker(WorldMesh(&truth));
+  AnnotationDocument doc(scene.dir);
+  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+  Annotations a;
+  BoxAnnotation big;
+  big.box.center = truth[0].center;
+  big.box.dimensions = truth[0].dimensions * 4;  // around the object and beyond
+  BoxAnnotation small;
+  small.box = truth[0];
+  small.box.dimensions *= 1.1;
+  a.boxes = {big, small};
+  doc.Edit("boxes", a, Selection());
+  c.SetTool(Tool::kSelect);
+  ViewRay ray;  // from above, onto the object's top
+  ray.origin = truth[0].center + Eigen::Vector3d(0, 3, 0);
+  ray.direction = -Eigen::Vector3d::UnitY();
+  ASSERT_TRUE(picker.Pick(ray));
+  c.Click(ray, false);
+  EXPECT_EQ(doc.selection(), (Selection{ItemKind::kBox, 1}));
+  // Off the object (the floor beside it, inside the big box only): the big box.
+  ray.origin += truth[0].rotation * Eigen::Vector3d(1.5 * truth[0].dimensions.x(), 0, 0);
+  c.Click(ray, false);
+  EXPECT_EQ(doc.selection(), (Selection{ItemKind::kBox, 0}));
+  // Where the ray meets no surface in any box, the nearest box it meets.
+  ray.origin = truth[0].center + Eigen::Vector3d(0, 0.5 * truth[0].dimensions.y(), 10);
+  ray.direction = -Eigen::Vector3d::UnitZ();
+  ray.origin.y() = truth[0].center.y() + 1.9 * truth[0].dimensions.y();  // over the object
+  c.Click(ray, false);
+  EXPECT_EQ(doc.selection(), (Selection{ItemKind::kBox, 0}));
+}
+
 TEST(Controller, DragMovesTurnsAndResizesTheSelectedBox) {
   TempScene scene;
   std::vector<OrientedBox> truth;
@@ -447,7 +509,16 @@ TEST(StudioInput, KeysAndGesturesDoWhatTheReadmeSays) {
   // What the window does itself: save, quit, fit the view.
   EXPECT_TRUE(key(Key::kS, {true, false, false}).save);
   EXPECT_TRUE(key(Key::kQ, {true, false, false}).request_quit);
+  key(Key::kEscape);  // nothing selected: F fits the scene
   EXPECT_TRUE(key(Key::kF).fit_view);
+  // F with a box selected frames that box.
+  doc.Select({ItemKind::kBox, 0});
+  const ViewCamera before_frame = camera;
+  EXPECT_FALSE(key(Key::kF).fit_view);
+  EXPECT_LT((camera.target - doc.annotations().boxes[0].box.center).norm(), 1e-9);
+  EXPECT_LT(camera.distance, before_frame.distance);
+  key(Key::kEscape);
+  camera = before_frame;
   // View toggles and standard views.
   key(Key::kT);
   EXPECT_FALSE(toggles.show_frusta);
@@ -563,13 +634,96 @@ TEST(StudioInput, ProposalsAreCycledAcceptedAndRejectedByKeysAndUndone) {
   EXPECT_EQ(doc.annotations().proposals.size(), 1u);
   doc.Undo();
   EXPECT_EQ(doc.annotations().proposals.size(), 3u);
-  // Saved, the accepted boxes are labels and the rest stay proposals.
+  // After an accept, Tab goes on with the proposal that followed the accepted one.
   key(Key::kTab);
   key(Key::kEnter);
+  EXPECT_NEAR(doc.annotations().boxes[0].box.center.x(), 0.0, 1e-12);
+  key(Key::kTab);
+  ASSERT_EQ(doc.selection().kind, ItemKind::kProposal);
+  EXPECT_NEAR(doc.annotations().proposals[doc.selection().index].box.box.center.x(), 1.0, 1e-12);
+  // Shift+Enter: all at or above the panel's score (0.5 by default), the 0.6 one here.
+  key(Key::kEnter, shift);
+  EXPECT_EQ(doc.annotations().boxes.size(), 2u);
+  // Saved, the accepted boxes are labels and the rest stay proposals.
   doc.Save();
   const Annotations saved = ReadAnnotations(scene.dir / "annotations.json");
-  EXPECT_EQ(saved.boxes.size(), 1u);
-  EXPECT_EQ(saved.proposals.size(), 2u);
+  EXPECT_EQ(saved.boxes.size(), 2u);
+  ASSERT_EQ(saved.proposals.size(), 1u);
+  EXPECT_NEAR(saved.proposals[0].score, 0.3, 1e-9);
+}
+
+// The class for new items is automatic by default: a Shift+click fit takes the class whose size
+// fits (two blocks side by side: the small one alone, or the pair); a digit right after it fits
+// the box again with that class's size; Esc selects nothing, and then a digit sets the class for
+// new items; A makes it automatic again.
+TEST(StudioInput, AutomaticClassFitsTheSizeThatFitsAndADigitRefits) {
+  TempScene scene;
+  DatasetMetadata m;
+  ClassInfo c0;
+  c0.class_id = 0;
+  c0.name = "block";
+  c0.size = {0.2, 0.12, 0.2};
+  ClassInfo c1 = c0;
+  c1.class_id = 1;
+  c1.name = "pair";
+  c1.size = {0.5, 0.2, 0.2};
+  m.classes = {c0, c1};
+  WriteMetadata(scene.dir / "metadata.json", m);
+  auto height = [](float x, float z) {
+    if (std::abs(z) > 0.1f) return 0.0f;
+    return x > 0.0f && x <= 0.2f ? 0.12f : x >= -0.3f && x <= 0.0f ? 0.2f : 0.0f;
+  };
+  auto colour = [&](float x, float z) {
+    return height(x, z) == 0.12f ? Eigen::Vector3f(0.2f, 0.3f, 0.8f)
+           : height(x, z) > 0.0f ? Eigen::Vector3f(0.8f, 0.2f, 0.2f)
+                                 : Eigen::Vector3f(0.5f, 0.5f, 0.45f);
+  };
+  ScenePicker picker(testing::HeightField(height, colour, -1.0f, 1.0f, -1.0f, 1.0f, 0.01f));
+  AnnotationDocument doc(scene.dir);
+  EXPECT_EQ(doc.current_class(), AnnotationDocument::kAutoClass);
+  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+  ViewCamera camera;
+  ViewToggles toggles;
+  StudioInput input(&camera, &c, &doc, &toggles);
+  auto key = [&](Key k) { return PressKey(&input, k).status; };
+  auto widest = [](const OrientedBox& b) { return std::max(b.dimensions.x(), b.dimensions.z()); };
+  ViewRay down;
+  down.origin = {0.1, 1.0, 0.0};
+  down.direction = {0, -1, 0};
+  c.Click(down, /*shift=*/true);
+  ASSERT_EQ(doc.annotations().boxes.size(), 1u);
+  EXPECT_EQ(doc.annotations().boxes[0].class_id, 0);
+  EXPECT_NEAR(widest(doc.annotations().boxes[0].box), 0.2, 0.03) << "the small block alone";
+  // The digit right after the fit: the pair's size, the pair's box.
+  EXPECT_NE(key(Key::k1).find("fitted"), std::string::npos);
+  EXPECT_EQ(doc.annotations().boxes[0].class_id, 1);
+  EXPECT_NEAR(widest(doc.annotations().boxes[0].box), 0.5, 0.03) << "both blocks";
+  EXPECT_EQ(doc.annotations().boxes.size(), 1u);
+  // Once edited otherwise (here: class set once), a digit only sets the class.
+  const OrientedBox pair = doc.annotations().boxes[0].box;
+  key(Key::k0);
+  key(Key::k0);
+  EXPECT_EQ(doc.annotations().boxes[0].class_id, 0);
+  EXPECT_EQ(doc.current_class(), AnnotationDocument::kAutoClass) << "a selection's digit";
+  // Esc, then a digit: the class for new items.
+  key(Key::kEscape);
+  EXPECT_EQ(doc.selection().kind, ItemKind::kNone);
+  key(Key::k1);
+  EXPECT_EQ(doc.current_class(), 1);
+  c.Click(down, /*shift=*/true);
+  ASSERT_EQ(doc.annotations().boxes.size(), 2u);
+  EXPECT_EQ(doc.annotations().boxes[1].class_id, 1);
+  EXPECT_NEAR(widest(doc.annotations().boxes[1].box), widest(pair), 1e-9);
+  key(Key::kA);
+  EXPECT_EQ(doc.current_class(), AnnotationDocument::kAutoClass);
+  // Undo takes back the refit as one edit.
+  doc.Undo();
+  doc.Undo();
+  doc.Undo();
+  EXPECT_NEAR(widest(doc.annotations().boxes[0].box), 0.5, 0.03);
+  doc.Undo();
+  EXPECT_NEAR(widest(doc.annotations().boxes[0].box), 0.2, 0.03);
+  EXPECT_EQ(doc.annotations().boxes[0].class_id, 0);
 }
 
 // Two blocks side by side, touching, of two colours: Shift+click the small one, PgUp fits both,

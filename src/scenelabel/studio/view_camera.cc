@@ -93,6 +93,24 @@ void ViewCamera::FitTo(const Eigen::AlignedBox3d& bounds) {
   distance = radius / std::sin(fov_y / 2) * 1.05;
 }
 
+void ViewCamera::FaceFrom(const Eigen::Vector3d& point) {
+  const Eigen::Vector3d offset = point - target;
+  const double height = offset.dot(up_);
+  const Eigen::Vector3d ground = offset - height * up_;
+  if (ground.norm() < 1e-6) return;
+  yaw = std::atan2(ground.dot(ground_x_), ground.dot(ground_z_));
+  pitch = std::clamp(std::atan2(height, ground.norm()), 0.35, 1.1);
+}
+
+void ViewCamera::FitToScene(const Eigen::AlignedBox3d& bounds,
+                            const std::vector<Rigid3d>& cameras) {
+  FitTo(bounds);
+  if (cameras.empty()) return;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Rigid3d& c : cameras) mean += c.translation;
+  FaceFrom(mean / static_cast<double>(cameras.size()));
+}
+
 void ViewCamera::SetStandardView(StandardView view) {
   orthographic = true;
   switch (view) {

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "scenelabel/geometry/pinhole_camera.h"
 #include "scenelabel/geometry/rigid3d.h"
@@ -47,6 +48,13 @@ class ViewCamera {
   // Wheel steps (positive = closer).
   void Zoom(double steps);
   void FitTo(const Eigen::AlignedBox3d& bounds);
+  // Turns the view about the target so that the eye is on the side of `point` and as high above
+  // the ground as seen from the target (pitch clamped to 20-63 degrees): the studio opens from
+  // where the capture's cameras were, the side of the objects the mesh has.
+  void FaceFrom(const Eigen::Vector3d& point);
+  // What the studio opens with and F does: FitTo, then FaceFrom the cameras' mean centre (none:
+  // FitTo alone).
+  void FitToScene(const Eigen::AlignedBox3d& bounds, const std::vector<Rigid3d>& cameras);
   void SetStandardView(StandardView view);
 
   // The ray through window pixel (x, y), origin top-left, pixel centres at +0.5.

@@ -76,6 +76,10 @@ Key KeyFromGlfw(int key) {
       return Key::kEnter;
     case GLFW_KEY_U:
       return Key::kU;
+    case GLFW_KEY_A:
+      return Key::kA;
+    case GLFW_KEY_ESCAPE:
+      return Key::kEscape;
     case GLFW_KEY_PAGE_UP:
       return Key::kPageUp;
     case GLFW_KEY_PAGE_DOWN:
@@ -205,7 +209,7 @@ class StudioWindow {
       return picker;
     });
     camera_.SetUp(up_);
-    camera_.FitTo(bounds_);
+    camera_.FitToScene(bounds_, poses_);
     if (options.look_at) {
       camera_.target = *options.look_at;
       if (options.distance > 0) camera_.distance = options.distance;
@@ -240,6 +244,10 @@ class StudioWindow {
       }
       DrawFrame();
       glfwSwapBuffers(window_);
+      if (options_.log_status && status_ != logged_status_) {
+        logged_status_ = status_;
+        LogInfo("studio: " + status_);
+      }
       ++frame;
       const auto now = std::chrono::steady_clock::now();
       CountFrameTime(frame, std::chrono::duration<double, std::milli>(now - last).count());
@@ -509,7 +517,7 @@ class StudioWindow {
         if (!out.status.empty()) status_ = out.status;
         if (out.save) Save();
         if (out.request_quit) RequestQuit();
-        if (out.fit_view) camera_.FitTo(bounds_);
+        if (out.fit_view) camera_.FitToScene(bounds_, poses_);
       });
     }
   }
@@ -545,6 +553,9 @@ class StudioWindow {
     ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
     ImGui::SetNextWindowSize(ImVec2(300, 0), ImGuiCond_FirstUseEver);
     ImGui::Begin("scenelabel studio");
+    // Tab is the studio's (the next proposal): ImGui must not take it to focus the panel's
+    // sliders and fields, which would then swallow every key (found by the efficiency script).
+    ImGui::PushAllowKeyboardFocus(false);
     ImGui::Text("%s%s", scene_.filename().string().c_str(),
                 document_->dirty() ? "  (unsaved)" : "");
     ImGui::Text("%zu triangles, %zu boxes", mesh_triangles_, a.boxes.size());
@@ -561,6 +572,7 @@ class StudioWindow {
     if (ImGui::Button("Save")) Save();
     ImGui::Checkbox("frame preview", &view_.show_preview);
     ImGui::TextWrapped("%s", status_.c_str());
+    ImGui::PopAllowKeyboardFocus();
     ImGui::End();
     if (view_.show_preview) PreviewPanel();
     Dialogs();
@@ -596,7 +608,11 @@ class StudioWindow {
     ImGui::TextDisabled("Shift+click with the box tool: fit");
     ImGui::TextDisabled("then PgUp / PgDn: larger / smaller");
     ImGui::Separator();
-    ImGui::Text("Classes (0-9)");
+    ImGui::Text("Classes (0-9; A: automatic)");
+    if (document_->metadata().classes.size() >= 2 &&
+        ImGui::Selectable("   automatic: the size that fits",
+                          document_->current_class() == AnnotationDocument::kAutoClass))
+      document_->SetCurrentClass(AnnotationDocument::kAutoClass);
     for (const ClassInfo& c : document_->metadata().classes) {
       int count = 0;
       for (const BoxAnnotation& b : a.boxes) count += b.class_id == c.class_id;
@@ -644,10 +660,10 @@ class StudioWindow {
     const Annotations& a = document_->annotations();
     if (a.proposals.empty()) return;
     ImGui::Separator();
-    ImGui::Text("Proposals (Tab, Enter, digit, Del)");
-    ImGui::SliderFloat("score", &accept_score_, 0.0f, 1.0f, "%.2f");
+    ImGui::Text("Proposals (Tab, Enter, digit, Del; Shift+Enter: all above)");
+    ImGui::SliderFloat("score", &view_.accept_score, 0.0f, 1.0f, "%.2f");
     if (ImGui::Button("Accept all above score"))
-      status_ = Controller().AcceptProposalsAbove(accept_score_);
+      status_ = Controller().AcceptProposalsAbove(view_.accept_score);
     for (size_t i = 0; i < a.proposals.size(); ++i) {
       const ProposalAnnotation& p = a.proposals[i];
       char score[16];
@@ -902,7 +918,6 @@ class StudioWindow {
   int frame_ms_count_ = 0;
   Eigen::AlignedBox3d bounds_;
   bool gravity_aligned_ = false;
-  float accept_score_ = 0.5f;  // the proposals panel's "accept all above score"
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitY();
   const char* up_from_ = "camera";  // where up_ came from (UpSource), redone when up_ changes
   std::vector<Rigid3d> poses_;
@@ -917,6 +932,7 @@ class StudioWindow {
   bool quit_ = false, confirm_quit_ = false, restore_prompt_ = false;
   std::vector<InputEvent> events_;
   std::unique_ptr<StudioInput> input_;
+  std::string logged_status_;
   std::string status_ =
       "B: box tool. Click an object to place a box on it, Shift+click to fit one.";
   std::string error_, title_;

@@ -22,6 +22,7 @@ struct StudioOptions {
   bool show_preview = false;  // open the frame preview panel
   // Print the time of each frame to stderr after this many frames (benchmarks); 0 = off.
   int report_frames = 0;
+  bool log_status = false;  // print every new status line to stderr (scripts, bug reports)
 };
 
 // Runs the window until it is closed; returns the exit status. Throws InputError when the scene
