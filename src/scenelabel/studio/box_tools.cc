@@ -80,13 +80,18 @@ std::optional<SegmentFit> FitObjectAtHit(const ScenePicker& picker, const Surfac
 
 std::optional<SegmentFit> FitObjectAnyClassAtHit(const ScenePicker& picker, const SurfaceHit& hit,
                                                  const Eigen::Vector3d& up,
-                                                 const std::vector<Eigen::Vector3d>& class_sizes,
-                                                 int* class_index) {
-  *class_index = -1;
+                                                 const std::vector<ClassInfo>& classes,
+                                                 int* class_id) {
   if (hit.triangle < 0 || hit.triangle >= static_cast<int>(picker.mesh().triangles.size()))
     return std::nullopt;
-  return FitSegmentAnyClass(picker.Graph(), picker.Segments(), hit.triangle, up, class_sizes,
-                            class_index);
+  std::vector<Eigen::Vector3d> sizes;
+  sizes.reserve(classes.size());
+  for (const ClassInfo& c : classes) sizes.push_back(c.size);
+  int index = -1;
+  std::optional<SegmentFit> fit =
+      FitSegmentAnyClass(picker.Graph(), picker.Segments(), hit.triangle, up, sizes, &index);
+  if (index >= 0) *class_id = classes[index].class_id;
+  return fit;
 }
 
 void ScenePicker::Neighbours(int t, std::vector<int>* out) const {

@@ -10,6 +10,7 @@
 
 #include "scenelabel/geometry/mesh.h"
 #include "scenelabel/geometry/oriented_box.h"
+#include "scenelabel/io/annotations.h"
 #include "scenelabel/segment/segment_fit.h"
 #include "scenelabel/studio/view_camera.h"
 
@@ -83,11 +84,12 @@ std::optional<SegmentFit> FitObjectAtHit(const ScenePicker& picker, const Surfac
                                          const Eigen::Vector3d& up,
                                          const Eigen::Vector3d* class_size);
 
-// The same with the class left to the fit (FitSegmentAnyClass): *class_index into class_sizes.
+// The same with the class left to the fit (FitSegmentAnyClass over the classes' sizes): *class_id
+// becomes the class whose size fits best (unchanged when no class has a size).
 std::optional<SegmentFit> FitObjectAnyClassAtHit(const ScenePicker& picker, const SurfaceHit& hit,
                                                  const Eigen::Vector3d& up,
-                                                 const std::vector<Eigen::Vector3d>& class_sizes,
-                                                 int* class_index);
+                                                 const std::vector<ClassInfo>& classes,
+                                                 int* class_id);
 
 // Intersection over union of two boxes' volumes (an 80^3 grid estimate, within about 0.02).
 double BoxIou3d(const OrientedBox& a, const OrientedBox& b);

@@ -181,14 +181,7 @@ bool SameBox(const OrientedBox& a, const OrientedBox& b) {
 std::optional<SegmentFit> StudioController::FitNewBox(const SurfaceHit& hit, int* class_id) const {
   *class_id = document_->ClassForNewItems();
   if (document_->current_class() != AnnotationDocument::kAutoClass) return FitAt(hit, *class_id);
-  const std::vector<ClassInfo>& classes = document_->metadata().classes;
-  std::vector<Eigen::Vector3d> sizes;
-  sizes.reserve(classes.size());
-  for (const ClassInfo& c : classes) sizes.push_back(c.size);
-  int index = -1;
-  std::optional<SegmentFit> fit = FitObjectAnyClassAtHit(*picker_, hit, up_, sizes, &index);
-  if (index >= 0) *class_id = classes[index].class_id;
-  return fit;
+  return FitObjectAnyClassAtHit(*picker_, hit, up_, document_->metadata().classes, class_id);
 }
 
 bool StudioController::RefitWithClass(int index, int class_id) {

@@ -121,11 +121,7 @@ BoxAnnotation FitInScene(const fs::path& scene, const ViewRay& ray, std::optiona
   std::optional<SegmentFit> fit;
   if (!class_id && metadata.classes.size() >= 2) {
     // No class given: the class whose size fits, as the studio's automatic class does.
-    std::vector<Eigen::Vector3d> sizes;
-    for (const ClassInfo& c : metadata.classes) sizes.push_back(c.size);
-    int index = -1;
-    fit = FitObjectAnyClassAtHit(picker, *hit, up, sizes, &index);
-    if (index >= 0) box.class_id = metadata.classes[index].class_id;
+    fit = FitObjectAnyClassAtHit(picker, *hit, up, metadata.classes, &box.class_id);
   } else {
     fit = FitObjectAtHit(picker, *hit, up, info ? &info->size : nullptr);
   }
