@@ -85,10 +85,7 @@ InputOutcome StudioInput::HandleViewKey(Key key) {
       // The selected box fills the view (to see and drag its faces); else the whole scene.
       const Selection s = document_->selection();
       if (s.kind == ItemKind::kBox) {
-        Eigen::AlignedBox3d bounds;
-        for (const Eigen::Vector3d& c : document_->annotations().boxes[s.index].box.Corners())
-          bounds.extend(c);
-        camera_->FitTo(bounds);
+        camera_->FitTo(document_->annotations().boxes[s.index].box.WorldBounds());
         camera_->distance = std::max(0.3, 1.5 * camera_->distance);
       } else {
         out.fit_view = true;
