@@ -3,6 +3,7 @@
 #include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -18,12 +19,14 @@ struct Bounds {
   int x_min = std::numeric_limits<int>::max(), y_min = std::numeric_limits<int>::max();
   int x_max = -1, y_max = -1;
   long long count = 0;
-  void Add(int x, int y) {
-    x_min = std::min(x_min, x);
+  void Add(int x, int y) { AddSpan(x, x + 1, y); }
+  // Pixels [x0, x1) of row y.
+  void AddSpan(int x0, int x1, int y) {
+    x_min = std::min(x_min, x0);
     y_min = std::min(y_min, y);
-    x_max = std::max(x_max, x);
+    x_max = std::max(x_max, x1 - 1);
     y_max = std::max(y_max, y);
-    ++count;
+    count += x1 - x0;
   }
   PixelBox Box() const {
     if (count == 0) return {};
@@ -167,6 +170,10 @@ LabelMesh PlainLabelMesh(const Mesh& scene, const Annotations& annotations) {
   return out;
 }
 
+namespace {
+class DepthLookup;
+}  // namespace
+
 struct FrameLabeler::Impl {
   LabelMesh label_mesh;
   bool clip_to_box = true;
@@ -179,23 +186,40 @@ struct FrameLabeler::Impl {
   std::vector<OrientedBox> regions;  // each box grown to hold its triangles (no clipping)
   std::vector<KeypointAnnotation> keypoints;
   std::vector<RectangleAnnotation> rectangles;
-  // Per-thread scratch images, reused from frame to frame (no page faults on fresh buffers).
-  mutable tbb::enumerable_thread_specific<RasterImage> scene_image, part_image;
+  // Per-thread scratch buffers, reused from frame to frame (no page faults on fresh buffers).
+  mutable tbb::enumerable_thread_specific<TileScratch> scene_tiles;
+  mutable tbb::enumerable_thread_specific<RasterImage> part_image;
+
+  // Whether one pass gives the amodal masks too: the scene's triangles carry their owner's bit
+  // (at most 64 boxes), and with no clipping at the box faces an owned triangle's coverage is
+  // its box's amodal mask, whatever lies in front. Otherwise each box's triangles are rendered
+  // again on their own (AmodalBounds).
+  bool AmodalInOnePass() const { return !clip_to_box && boxes.size() <= 64; }
 
   // The steps of Label, for one view.
   struct View;
+  // What one pass over the scene gives besides the instance image.
+  struct PassResult {
+    std::vector<Bounds> visible, amodal;  // per box (amodal: when AmodalInOnePass)
+    std::vector<float> keypoint_surface;  // per keypoint: z of the surface at its pixel, 0 = none
+  };
   std::vector<PixelWindow> LabelWindows(const View& view, bool whole_image,
                                         std::vector<PixelWindow>* box_window,
-                                        std::vector<Eigen::Vector3d>* keypoint_camera) const;
-  const RasterImage& RenderInstances(const View& view, const std::vector<PixelWindow>& windows,
-                                     const DepthCheck* depth_check, FrameLabels* out,
-                                     std::vector<Bounds>* visible) const;
-  BoxLabel LabelBox(const View& view, int k, const Bounds& visible,
+                                        std::vector<Eigen::Vector3d>* keypoint_camera,
+                                        std::vector<int>* keypoint_pixel) const;
+  void RenderInstances(const View& view, const std::vector<PixelWindow>& windows,
+                       const std::vector<int>& keypoint_pixel, const DepthCheck* depth_check,
+                       FrameLabels* out, PassResult* pass) const;
+  void LabelTile(const View& view, const RasterTile& tile, const DepthLookup* lookup,
+                 const std::vector<int>& keypoint_pixel, FrameLabels* out, PassResult* pass) const;
+  BoxLabel LabelBox(const View& view, int k, const Bounds& visible, const Bounds* amodal,
                     const PixelWindow& window) const;
+  bool Truncated(const View& view, int k) const;
   Bounds AmodalBounds(const View& view, int k, const PixelWindow& window) const;
   std::vector<KeypointLabel> LabelKeypoints(const View& view,
                                             const std::vector<Eigen::Vector3d>& keypoint_camera,
-                                            const RasterImage& image, double tolerance_m) const;
+                                            const std::vector<float>& surface_z,
+                                            double tolerance_m) const;
   std::vector<RectangleLabel> LabelRectangles(const View& view) const;
 };
 
@@ -257,6 +281,12 @@ FrameLabeler::FrameLabeler(LabelMesh mesh, const Annotations& annotations)
   const Mesh& scene = m.label_mesh.mesh;
   m.scene = std::make_unique<Rasterizer>(scene);
   m.scene->SetTriangleValues(m.label_mesh.owner);  // the scene image holds owners
+  if (annotations.boxes.size() <= 64) {
+    std::vector<uint64_t> bits(scene.triangles.size(), 0);
+    for (size_t t = 0; t < bits.size(); ++t)
+      if (m.label_mesh.owner[t] >= 0) bits[t] = uint64_t{1} << m.label_mesh.owner[t];
+    m.scene->SetTriangleCoverage(bits);
+  }
   m.boxes = annotations.boxes;
   m.keypoints = annotations.keypoints;
   m.rectangles = annotations.rectangles;
@@ -289,11 +319,12 @@ void FrameLabeler::SetClipToBox(bool clip) { impl_->clip_to_box = clip; }
 const LabelMesh& FrameLabeler::label_mesh() const { return impl_->label_mesh; }
 
 // Where labels can be: a box's surface points project inside the bounds of its projected
-// corners (the whole image when a corner is behind the camera), keypoints at their pixels. Only
-// those windows are rendered (merged until disjoint), which is exact and saves the rest.
+// corners (the whole image when a corner is behind the camera), keypoints at their pixels
+// (`keypoint_pixel`: row * width + col, -1 when none). Only those windows are rendered (merged
+// until disjoint), which is exact and saves the rest.
 std::vector<PixelWindow> FrameLabeler::Impl::LabelWindows(
     const View& view, bool whole_image, std::vector<PixelWindow>* box_window,
-    std::vector<Eigen::Vector3d>* keypoint_camera) const {
+    std::vector<Eigen::Vector3d>* keypoint_camera, std::vector<int>* keypoint_pixel) const {
   const int w = view.camera.width, h = view.camera.height;
   std::vector<PixelWindow> windows;
   box_window->resize(boxes.size());
@@ -304,14 +335,17 @@ std::vector<PixelWindow> FrameLabeler::Impl::LabelWindows(
     if (win.col1 > win.col0 && win.row1 > win.row0) windows.push_back(win);
   }
   keypoint_camera->resize(keypoints.size());
+  keypoint_pixel->assign(keypoints.size(), -1);
   for (size_t i = 0; i < keypoints.size(); ++i) {
     const Eigen::Vector3d q = view.camera_from_world * keypoints[i].position;
     (*keypoint_camera)[i] = q;
     if (q.z() <= 1e-6) continue;
     const Eigen::Vector2d uv = view.camera.Project(q);
-    const int col = static_cast<int>(std::lround(uv.x())),
-              row = static_cast<int>(std::lround(uv.y()));
-    if (col >= 0 && row >= 0 && col < w && row < h) windows.push_back({col, row, col + 1, row + 1});
+    if (!(uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() < w - 0.5 && uv.y() < h - 0.5)) continue;
+    const int col = std::clamp(static_cast<int>(std::lround(uv.x())), 0, w - 1);
+    const int row = std::clamp(static_cast<int>(std::lround(uv.y())), 0, h - 1);
+    (*keypoint_pixel)[i] = row * w + col;
+    windows.push_back({col, row, col + 1, row + 1});
   }
   if (whole_image) windows = {PixelWindow{0, 0, w, h}};
   MergeWindows(&windows);
@@ -319,38 +353,77 @@ std::vector<PixelWindow> FrameLabeler::Impl::LabelWindows(
 }
 
 // The instance mask: a pixel is box k's when the nearest surface there is owned by k and lies
-// inside box k (and, with a depth check, the frame's own depth has nothing nearer).
-const RasterImage& FrameLabeler::Impl::RenderInstances(const View& view,
-                                                       const std::vector<PixelWindow>& windows,
-                                                       const DepthCheck* depth_check,
-                                                       FrameLabels* out,
-                                                       std::vector<Bounds>* visible) const {
-  const int w = view.camera.width, h = view.camera.height;
-  RasterImage& image = scene_image.local();
-  if (image.width != w || image.height != h) image.Reset(w, h);
+// inside box k (and, with a depth check, the frame's own depth has nothing nearer). Drawn tile by
+// tile, each tile read while it is in cache.
+void FrameLabeler::Impl::RenderInstances(const View& view, const std::vector<PixelWindow>& windows,
+                                         const std::vector<int>& keypoint_pixel,
+                                         const DepthCheck* depth_check, FrameLabels* out,
+                                         PassResult* pass) const {
   std::unique_ptr<DepthLookup> lookup;
   if (depth_check) lookup = std::make_unique<DepthLookup>(*depth_check, view.camera);
-  for (const PixelWindow& win : windows) image.Clear(win);
-  scene->Render(view.camera, view.world_from_camera, &image, windows);
-  for (const PixelWindow& win : windows) {
-    for (int row = win.row0; row < win.row1; ++row) {
-      uint16_t* dst = out->instance.ptr<uint16_t>(row);
-      float* depth = out->depth.empty() ? nullptr : out->depth.ptr<float>(row);
-      const size_t base = image.Index(row, 0);
-      for (int col = win.col0; col < win.col1; ++col) {
-        if (depth && image.inv_depth[base + col] > 0)
-          depth[col] = 1.0f / image.inv_depth[base + col];
-        const int k = image.triangle[base + col];  // the owner (SetTriangleValues)
-        if (k < 0) continue;
-        const float z = 1.0f / image.inv_depth[base + col];
-        if (clip_to_box && !tests[k].Contains(view.Point(view.camera, col, row, z))) continue;
-        if (lookup && lookup->MeasuredInFront(col, row, z)) continue;
-        dst[col] = static_cast<uint16_t>(k + 1);
-        (*visible)[k].Add(col, row);
+  pass->visible.assign(boxes.size(), Bounds{});
+  pass->amodal.assign(boxes.size(), Bounds{});
+  pass->keypoint_surface.assign(keypoints.size(), 0.0f);
+  scene->RenderTiles(view.camera, view.world_from_camera, windows, AmodalInOnePass(),
+                     &scene_tiles.local(), [&](const RasterTile& tile) {
+                       LabelTile(view, tile, lookup.get(), keypoint_pixel, out, pass);
+                     });
+}
+
+// One rendered tile's pixels: instances, visible and amodal bounds, depth, keypoints' surface.
+void FrameLabeler::Impl::LabelTile(const View& view, const RasterTile& tile,
+                                   const DepthLookup* lookup,
+                                   const std::vector<int>& keypoint_pixel, FrameLabels* out,
+                                   PassResult* pass) const {
+  const RasterImage& image = *tile.image;
+  const bool one_pass = AmodalInOnePass();
+  const PixelWindow& win = tile.pixels;
+  for (int row = win.row0; row < win.row1; ++row) {
+    uint16_t* dst = out->instance.ptr<uint16_t>(row);
+    float* depth = out->depth.empty() ? nullptr : out->depth.ptr<float>(row);
+    // Runs of equal coverage bits and of equal labels go into the bounds at once.
+    uint64_t run_bits = 0;
+    int run_label = -1, bits_start = win.col0, label_start = win.col0;
+    auto end_bits = [&](int col) {
+      for (uint64_t bits = run_bits; bits != 0; bits &= bits - 1)
+        pass->amodal[std::countr_zero(bits)].AddSpan(bits_start, col, row);
+    };
+    auto end_label = [&](int col) {
+      if (run_label >= 0) pass->visible[run_label].AddSpan(label_start, col, row);
+    };
+    for (int col = win.col0; col < win.col1; ++col) {
+      const size_t i = tile.At(row, col);
+      if (depth && image.inv_depth[i] > 0) depth[col] = 1.0f / image.inv_depth[i];
+      if (one_pass && image.coverage[i] != run_bits) {
+        end_bits(col);
+        run_bits = image.coverage[i];
+        bits_start = col;
+      }
+      int label = image.triangle[i];  // the owner (SetTriangleValues)
+      if (label >= 0) {
+        const float z = 1.0f / image.inv_depth[i];
+        if ((clip_to_box && !tests[label].Contains(view.Point(view.camera, col, row, z))) ||
+            (lookup && lookup->MeasuredInFront(col, row, z)))
+          label = -1;
+        else
+          dst[col] = static_cast<uint16_t>(label + 1);
+      }
+      if (label != run_label) {
+        end_label(col);
+        run_label = label;
+        label_start = col;
       }
     }
+    end_bits(win.col1);
+    end_label(win.col1);
   }
-  return image;
+  const int w = view.camera.width;
+  for (size_t p = 0; p < keypoint_pixel.size(); ++p) {
+    if (keypoint_pixel[p] < 0) continue;
+    const int col = keypoint_pixel[p] % w, row = keypoint_pixel[p] / w;
+    if (col < win.col0 || col >= win.col1 || row < win.row0 || row >= win.row1) continue;
+    pass->keypoint_surface[p] = image.Depth(tile.At(row, col));
+  }
 }
 
 // The box's own triangles alone, rendered into an image of its window only: its amodal mask.
@@ -376,11 +449,12 @@ Bounds FrameLabeler::Impl::AmodalBounds(const View& view, int k, const PixelWind
   return amodal;
 }
 
-// A visible box: its 2D boxes and fraction from its own geometry alone (amodal), truncation,
+// A visible box: its 2D boxes and fraction from its own geometry alone (amodal: from the pass
+// that drew the instances, or rendered here), truncation,
 // the 3D box in the camera frame.
 BoxLabel FrameLabeler::Impl::LabelBox(const View& view, int k, const Bounds& visible,
+                                      const Bounds* amodal_in_pass,
                                       const PixelWindow& window) const {
-  const int w = view.camera.width, h = view.camera.height;
   const BoxAnnotation& a = boxes[k];
   BoxLabel label;
   label.instance = k;
@@ -396,25 +470,33 @@ BoxLabel FrameLabeler::Impl::LabelBox(const View& view, int k, const Bounds& vis
     label.corners[c] =
         q.z() > 1e-6 ? view.camera.Project(q) : Eigen::Vector2d(std::nan(""), std::nan(""));
   }
-  for (const Eigen::Vector3d& v : clip_to_box ? in_box_vertices[k] : part_vertices[k]) {
-    const Eigen::Vector3d q = view.camera_from_world * v;
-    const Eigen::Vector2d uv = q.z() > 1e-6 ? view.camera.Project(q) : Eigen::Vector2d(-1, -1);
-    if (uv.x() < -0.5 || uv.y() < -0.5 || uv.x() >= w - 0.5 || uv.y() >= h - 0.5) {
-      label.truncated = true;
-      break;
-    }
-  }
-  const Bounds amodal = AmodalBounds(view, k, window);
+  label.truncated = Truncated(view, k);
+  const Bounds amodal = amodal_in_pass ? *amodal_in_pass : AmodalBounds(view, k, window);
   label.amodal_pixels = std::max(amodal.count, label.visible_pixels);
   label.amodal_box = amodal.count > 0 ? amodal.Box() : label.visible_box;
   label.visible_fraction = double(label.visible_pixels) / double(label.amodal_pixels);
   return label;
 }
 
+// Whether box k's geometry (in the box, or all it owns without clipping) reaches beyond the
+// image. When the region holding all of it projects inside, none of it can: no vertex is looked at.
+bool FrameLabeler::Impl::Truncated(const View& view, int k) const {
+  const int w = view.camera.width, h = view.camera.height;
+  auto outside = [&](const Eigen::Vector3d& world) {
+    const Eigen::Vector3d q = view.camera_from_world * world;
+    const Eigen::Vector2d uv = q.z() > 1e-6 ? view.camera.Project(q) : Eigen::Vector2d(-1, -1);
+    return uv.x() < -0.5 || uv.y() < -0.5 || uv.x() >= w - 0.5 || uv.y() >= h - 0.5;
+  };
+  const auto corners = (clip_to_box ? boxes[k].box : regions[k]).Corners();
+  if (std::none_of(corners.begin(), corners.end(), outside)) return false;
+  const auto& vertices = clip_to_box ? in_box_vertices[k] : part_vertices[k];
+  return std::any_of(vertices.begin(), vertices.end(), outside);
+}
+
 // Keypoints, hidden when the rendered surface at their pixel is in front of them.
 std::vector<KeypointLabel> FrameLabeler::Impl::LabelKeypoints(
-    const View& view, const std::vector<Eigen::Vector3d>& keypoint_camera, const RasterImage& image,
-    double tolerance_m) const {
+    const View& view, const std::vector<Eigen::Vector3d>& keypoint_camera,
+    const std::vector<float>& surface_z, double tolerance_m) const {
   const int w = view.camera.width, h = view.camera.height;
   std::vector<KeypointLabel> out;
   for (int i = 0; i < static_cast<int>(keypoints.size()); ++i) {
@@ -428,9 +510,7 @@ std::vector<KeypointLabel> FrameLabeler::Impl::LabelKeypoints(
       label.in_image = label.pixel.x() >= -0.5 && label.pixel.y() >= -0.5 &&
                        label.pixel.x() < w - 0.5 && label.pixel.y() < h - 0.5;
       if (label.in_image) {
-        const int col = std::clamp(static_cast<int>(std::lround(label.pixel.x())), 0, w - 1);
-        const int row = std::clamp(static_cast<int>(std::lround(label.pixel.y())), 0, h - 1);
-        const float z = image.Depth(image.Index(row, col));
+        const float z = surface_z[i];
         label.visible = z <= 0 || z >= q.z() - tolerance_m;
       }
     }
@@ -474,14 +554,18 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
   if (output_depth) out.depth = cv::Mat::zeros(camera.height, camera.width, CV_32FC1);
   std::vector<PixelWindow> box_window;
   std::vector<Eigen::Vector3d> keypoint_camera;
+  std::vector<int> keypoint_pixel;
   const std::vector<PixelWindow> windows =
-      m.LabelWindows(view, output_depth, &box_window, &keypoint_camera);
-  std::vector<Bounds> visible(m.boxes.size());
-  const RasterImage& image = m.RenderInstances(view, windows, depth_check, &out, &visible);
+      m.LabelWindows(view, output_depth, &box_window, &keypoint_camera, &keypoint_pixel);
+  Impl::PassResult pass;
+  m.RenderInstances(view, windows, keypoint_pixel, depth_check, &out, &pass);
+  const bool one_pass = m.AmodalInOnePass();
   for (size_t k = 0; k < m.boxes.size(); ++k)
-    if (visible[k].count > 0)
-      out.boxes.push_back(m.LabelBox(view, static_cast<int>(k), visible[k], box_window[k]));
-  out.keypoints = m.LabelKeypoints(view, keypoint_camera, image, keypoint_tolerance_m);
+    if (pass.visible[k].count > 0)
+      out.boxes.push_back(m.LabelBox(view, static_cast<int>(k), pass.visible[k],
+                                     one_pass ? &pass.amodal[k] : nullptr, box_window[k]));
+  out.keypoints =
+      m.LabelKeypoints(view, keypoint_camera, pass.keypoint_surface, keypoint_tolerance_m);
   out.rectangles = m.LabelRectangles(view);
   return out;
 }

@@ -39,6 +39,26 @@ Mesh Grid(int n, float half, float z0, float jitter, uint64_t seed) {
   return m;
 }
 
+// Jittered grid patches of random size, tilt and place about 2 m in front of the camera.
+struct Patches {
+  int count, cells;
+  float size;                // half size, from `size` to twice it
+  float y_spread, z_spread;  // metres around (0, 0, 2); x spreads by 1 m
+  uint64_t seed;             // of the first patch's jitter
+};
+void AddPatches(const Patches& p, std::mt19937_64& rng, Mesh* scene) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int k = 0; k < p.count; ++k) {
+    Mesh g = Grid(p.cells, p.size + p.size * std::abs(u(rng)), 0.0f, 0.03f, p.seed + k);
+    const Eigen::Quaternionf q(
+        Eigen::AngleAxisf(3 * u(rng), Eigen::Vector3f(u(rng), u(rng), 1).normalized()));
+    const float x = u(rng), y = p.y_spread * u(rng);
+    const Eigen::Vector3f t(x, y, 2.0f + p.z_spread * u(rng));
+    for (auto& v : g.vertices) v = q * v + t;
+    scene->Append(g);
+  }
+}
+
 TEST(Rasterizer, SharedEdgesLeaveNoHolesAndNoOverlap) {
   // A fine grid that covers the whole view: every pixel centre is covered exactly once, even
   // those on the grid's diagonals and shared edges.
@@ -61,14 +81,7 @@ TEST(Rasterizer, AgreesWithRayCasting) {
   Mesh scene = Grid(30, 2.0f, 3.0f, 0.05f, 2);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  for (int k = 0; k < 20; ++k) {
-    Mesh g = Grid(6, 0.1f + 0.1f * std::abs(u(rng)), 0.0f, 0.03f, 10 + k);
-    const Eigen::Quaternionf q(
-        Eigen::AngleAxisf(3 * u(rng), Eigen::Vector3f(u(rng), u(rng), 1).normalized()));
-    const Eigen::Vector3f t(u(rng), u(rng), 2.0f + 0.8f * u(rng));
-    for (auto& v : g.vertices) v = q * v + t;
-    scene.Append(g);
-  }
+  AddPatches({20, 6, 0.1f, 1.0f, 0.8f, 10}, rng, &scene);
   Rasterizer raster(scene);
   RayCaster caster;
   caster.AddMesh(scene);
@@ -146,6 +159,50 @@ TEST(Rasterizer, WindowLimitsThePixelsTouched) {
     for (int col = 0; col < 32; ++col)
       EXPECT_EQ(image.triangle[image.Index(row, col)] >= 0,
                 col >= 5 && col < 12 && row >= 6 && row < 9);
+}
+
+TEST(Rasterizer, TilesGiveWhatTheWholeImageGives) {
+  // Boxes of grids over a floor that passes under and behind the camera (near-plane clipping),
+  // a view that is not a whole number of tiles, two windows: every pixel of the windows has the
+  // same id, depth and coverage bits tile by tile as in the whole image, once.
+  Mesh scene;
+  scene.vertices = {{-50, 1, -50}, {50, 1, -50}, {50, 1, 50}, {-50, 1, 50}};
+  scene.triangles = {{0, 1, 2}, {0, 2, 3}};
+  std::mt19937_64 rng(5);
+  AddPatches({12, 8, 0.2f, 0.5f, 1.0f, 20}, rng, &scene);
+  std::vector<uint64_t> bits(scene.triangles.size());
+  for (size_t t = 0; t < bits.size(); ++t) bits[t] = uint64_t{1} << (t % 7);
+  Rasterizer raster(scene);
+  raster.SetTriangleCoverage(bits);
+  raster.triangle_offset = 3;
+  const PinholeCamera camera = Camera(150, 100, 90);
+  const std::vector<PixelWindow> windows = {{0, 0, 70, 100}, {80, 10, 150, 77}};
+  const Rigid3d pose(Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX())),
+                     Eigen::Vector3d(0.1, -0.2, 0.0));
+  RasterImage whole;
+  whole.Reset(camera.width, camera.height, true);
+  raster.Render(camera, pose, &whole, windows);
+  std::vector<int> seen(whole.triangle.size(), 0);
+  TileScratch scratch;
+  int drawn = 0;
+  raster.RenderTiles(camera, pose, windows, true, &scratch, [&](const RasterTile& tile) {
+    for (int row = tile.pixels.row0; row < tile.pixels.row1; ++row) {
+      for (int col = tile.pixels.col0; col < tile.pixels.col1; ++col) {
+        const size_t i = whole.Index(row, col), j = tile.At(row, col);
+        ++seen[i];
+        ASSERT_EQ(tile.image->triangle[j], whole.triangle[i]) << row << "," << col;
+        ASSERT_EQ(tile.image->inv_depth[j], whole.inv_depth[i]) << row << "," << col;
+        ASSERT_EQ(tile.image->coverage[j], whole.coverage[i]) << row << "," << col;
+        drawn += whole.triangle[i] >= 0;
+      }
+    }
+  });
+  for (int row = 0; row < camera.height; ++row)
+    for (int col = 0; col < camera.width; ++col) {
+      const bool in_window = (col < 70) || (col >= 80 && row >= 10 && row < 77);
+      EXPECT_EQ(seen[whole.Index(row, col)], in_window ? 1 : 0) << row << "," << col;
+    }
+  EXPECT_GT(drawn, 6000);  // the floor and the boxes fill most of the windows (11690 pixels)
 }
 
 }  // namespace
