@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # `make bench`, label speed in clutter: a clutter capture (seed 1004, the table layout) fused into
-# a mesh of about 1M triangles, labelled with the capture's user boxes plus one drawn around all
+# a mesh of about 1M triangles (0.0065 m voxels), labelled with the capture's user boxes plus one drawn around all
 # of them and the table, which covers a large part of every frame; `label` on every frame at
 # 1920x1440 with all PNGs and CSVs written, with and without re-fusion. Writes
 # bench-out/label_speed.md, which docs/benchmarks.md quotes.
@@ -8,7 +8,7 @@ set -euo pipefail
 BIN=$(realpath "${1:-build/bin/scenelabel}")
 OUT=${BENCH_OUT:-bench-out}
 FRAMES=${BENCH_SPEED_FRAMES:-300}
-VOXEL=${BENCH_SPEED_VOXEL:-0.007}
+VOXEL=${BENCH_SPEED_VOXEL:-0.0065}
 mkdir -p "$OUT"
 OUT=$(realpath "$OUT")
 CAP="$OUT/capture-clutter-1004-$FRAMES"
@@ -85,8 +85,10 @@ frame = 1920 * 1440
 mean = sum(px) / len(px) / frame
 half = sum(p > frame / 2 for p in px) / len(px)
 s = r["seconds"]
-print("| %s | %d | %.1f | %.1f | %.1f | %.1f | %.1f | %.0f %% (%.0f %% of frames over half) | %s |" % (
-    name, r["triangles"], s["frames_per_second"], s["labels"], s["geometry"],
+voxels = [v for v in r["geometry"].get("fine_voxel_size_m_per_box", []) if v > 0]
+fine = "%.1f-%.1f mm" % (1000 * min(voxels), 1000 * max(voxels)) if voxels else "-"
+print("| %s | %d | %s | %.1f | %.1f | %.1f | %.1f | %.1f | %.0f %% (%.0f %% of frames over half) | %s |" % (
+    name, r["triangles"], fine, s["frames_per_second"], s["labels"], s["geometry"],
     s["thread_seconds_label"], s["thread_seconds_write"], 100 * mean, 100 * half, rss))
 PY
 }
@@ -102,8 +104,10 @@ cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
   echo "geometry (support surfaces, ownership, re-fusion) runs once before it. Thread seconds: rendering"
   echo "and deriving the labels, and encoding and writing the files, summed over threads."
   echo
-  echo "| labels | label mesh triangles | frames/s | frames wall s | geometry s | render thread s | write thread s | large box's share of the frame (mean) | peak RSS MB |"
-  echo "|---|---|---|---|---|---|---|---|---|"
+  echo "Scene mesh: $(python3 -c "import json; print(json.load(open('$S/scene/integrate_report.json'))['mesh']['triangles'])") triangles."
+  echo
+  echo "| labels | label mesh triangles | re-fusion voxels | frames/s | frames wall s | geometry s | render thread s | write thread s | large box's share of the frame (mean) | peak RSS MB |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
   echo "$default"
   echo "$coarse"
   echo

@@ -124,6 +124,10 @@ TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
   EXPECT_GT(report["geometry"]["support_triangles_released"].get<int>(), 0);
   EXPECT_EQ(report["geometry"]["ownership"], "surface");
   EXPECT_EQ(report["geometry"]["fine_edge_filter"], "auto");  // label's default for the re-fusion
+  // Every object here is small: all are re-fused at the fine voxel.
+  ASSERT_EQ(report["geometry"]["fine_voxel_size_m_per_box"].size(), 5u);
+  for (const nlohmann::json& v : report["geometry"]["fine_voxel_size_m_per_box"])
+    EXPECT_DOUBLE_EQ(v.get<double>(), 0.003);
 
   const CliResult eval = RunCli({"eval", "labels", scene.string(), "--json"});
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
@@ -150,6 +154,22 @@ TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
   const CliResult table = RunCli({"eval", "labels", scene.string()});
   for (const char* name : {"box", "bottle", "pole", "pouf", "stool", "all"})
     EXPECT_NE(table.out.find(name), std::string::npos) << table.out;
+
+  // A cap of 1000 voxel faces per box re-fuses every box coarser, at sqrt(area / 1000) (a few
+  // centimetres here), and the labels stay close.
+  const fs::path capped = CopyScene("capped");
+  ASSERT_EQ(RunCli({"label", capped.string(), "--fine-cells", "1000", "-q"}).exit_code, 0);
+  const nlohmann::json capped_report = ReadJson(capped / "labels" / "label_report.json");
+  for (const nlohmann::json& v : capped_report["geometry"]["fine_voxel_size_m_per_box"])
+    EXPECT_GT(v.get<double>(), 0.004) << capped_report["geometry"].dump();
+  EXPECT_LT(capped_report["geometry"]["fine_triangles"].get<int>(),
+            report["geometry"]["fine_triangles"].get<int>() / 2);
+  const nlohmann::json capped_scores =
+      nlohmann::json::parse(RunCli({"eval", "labels", capped.string(), "--json"}).out);
+  std::printf("capped at 1000 faces: mask IoU %.3f\n",
+              capped_scores["mask_iou_mean"].get<double>());
+  EXPECT_GT(capped_scores["mask_iou_mean"].get<double>(),
+            scores["mask_iou_mean"].get<double>() - 0.1);
 
   // The paper's plain rule (every triangle in the box) scores clearly lower.
   const fs::path plain = CopyScene("plain");

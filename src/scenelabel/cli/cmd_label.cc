@@ -42,6 +42,19 @@ void AddOwnershipOptions(CLI::App* cmd, LabelOptions* o, std::string* ownership)
       ->capture_default_str();
 }
 
+// The options of the per-box re-fusion (labels/object_geometry.h).
+void AddRefineOptions(CLI::App* cmd, RefineOptions* fine, bool* no_refine) {
+  AddEdgeFilterOption(cmd, &fine->edge_filter);  // in the re-fusion
+  cmd->add_flag("--no-refine", *no_refine,
+                "Label with the scene mesh as fused, without re-fusing each box finer");
+  cmd->add_option("--fine-voxel", fine->voxel_size, "Voxel size of the per-box re-fusion, metres")
+      ->capture_default_str();
+  cmd->add_option("--fine-cells", fine->max_cells,
+                  "A box owning more surface than this many faces of --fine-voxel is re-fused "
+                  "coarser, to keep this many")
+      ->capture_default_str();
+}
+
 }  // namespace
 
 void AddLabelCommand(CLI::App& app) {
@@ -74,11 +87,7 @@ void AddLabelCommand(CLI::App& app) {
   AddOwnershipOptions(cmd, &o, &args->ownership);
   cmd->add_flag("--no-support-removal", args->no_support,
                 "Keep floor and wall pieces inside a box as part of the object");
-  AddEdgeFilterOption(cmd, &o.fine.edge_filter);  // in the re-fusion
-  cmd->add_flag("--no-refine", args->no_refine,
-                "Label with the scene mesh as fused, without re-fusing each box finer");
-  cmd->add_option("--fine-voxel", o.fine.voxel_size, "Voxel size of the per-box re-fusion, metres")
-      ->capture_default_str();
+  AddRefineOptions(cmd, &o.fine, &args->no_refine);
   cmd->add_option("--min-fitness", o.min_fitness,
                   "Drop frames whose pose fitness in integrate_report.json is below this")
       ->capture_default_str();
@@ -97,6 +106,7 @@ void AddLabelCommand(CLI::App& app) {
                               {"min_fitness", "--min-fitness"},
                               {"depth_check_m", "--depth-check"},
                               {"fine.voxel_size", "--fine-voxel"},
+                              {"fine.max_cells", "--fine-cells"},
                               {"reach.reach_min_m", "--reach"},
                               {"reach.reach_fraction", "--reach-fraction"},
                               {"reach.reach_max_m", "--reach-max"},

@@ -56,6 +56,8 @@ void RefineOptions::Validate() const {
     throw OptionError("truncation_voxels", "voxels in 1.5..20");
   if (!(margin_m >= 0 && margin_m <= 1)) throw OptionError("margin_m", "metres in 0..1");
   if (!(min_weight >= 1)) throw OptionError("min_weight", "a number >= 1");
+  if (!(max_cells >= 1e3 && max_cells <= 1e9))
+    throw OptionError("max_cells", "a number of voxel faces in 1e3..1e9");
   if (!(simplify_error_m >= 0 && simplify_error_m <= 0.01))
     throw OptionError("simplify_error_m", "metres in 0..0.01");
   if (!(owner_radius_m > 0 && owner_radius_m <= 0.2))
@@ -261,13 +263,15 @@ struct BoxVolume {
 };
 
 std::vector<BoxVolume> BoxVolumes(const std::vector<Eigen::AlignedBox3d>& regions,
+                                  const std::vector<double>& voxel_sizes,
                                   const RefineOptions& options) {
   std::vector<BoxVolume> volumes;
-  for (const Eigen::AlignedBox3d& r : regions) {
+  for (size_t k = 0; k < regions.size(); ++k) {
+    const Eigen::AlignedBox3d& r = regions[k];
     BoxVolume bv;
     if (!r.isEmpty()) {
       TsdfOptions o;
-      o.voxel_size = options.voxel_size;
+      o.voxel_size = voxel_sizes[k];
       o.truncation_voxels = options.truncation_voxels;
       o.max_depth = options.max_depth;
       o.allocation_stride = 1;
@@ -279,6 +283,27 @@ std::vector<BoxVolume> BoxVolumes(const std::vector<Eigen::AlignedBox3d>& region
     volumes.push_back(std::move(bv));
   }
   return volumes;
+}
+
+// Each box's fine voxel: options.voxel_size, or coarser where what it owns (surface ownership)
+// has more than options.max_cells faces of it.
+std::vector<double> FineVoxelSizes(const LabelMesh& mesh, int num_boxes,
+                                   const RefineOptions& options, bool surface_owners) {
+  std::vector<double> area(num_boxes, 0.0);
+  if (surface_owners) {
+    for (size_t t = 0; t < mesh.owner.size(); ++t) {
+      if (mesh.owner[t] < 0) continue;
+      const Eigen::Vector3i& tri = mesh.mesh.triangles[t];
+      const Eigen::Vector3d a = mesh.mesh.vertices[tri.x()].cast<double>();
+      const Eigen::Vector3d b = mesh.mesh.vertices[tri.y()].cast<double>();
+      const Eigen::Vector3d c = mesh.mesh.vertices[tri.z()].cast<double>();
+      area[mesh.owner[t]] += 0.5 * (b - a).cross(c - a).norm();
+    }
+  }
+  std::vector<double> voxel(num_boxes);
+  for (int k = 0; k < num_boxes; ++k)
+    voxel[k] = std::max(options.voxel_size, std::sqrt(area[k] / options.max_cells));
+  return voxel;
 }
 
 // The region each box fuses: what it owns (surface ownership) or the box, grown by the margin.
@@ -464,7 +489,8 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
 
   const std::vector<Eigen::AlignedBox3d> regions =
       FineRegions(*mesh, annotations, options, surface_owners);
-  std::vector<BoxVolume> volumes = BoxVolumes(regions, options);
+  stats.voxel_sizes = FineVoxelSizes(*mesh, num_boxes, options, surface_owners);
+  std::vector<BoxVolume> volumes = BoxVolumes(regions, stats.voxel_sizes, options);
   FuseBoxVolumes(frames, poses, use, &volumes);
   std::unique_ptr<CoarseOwners> owners;
   if (surface_owners)
@@ -476,6 +502,8 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
                           support, owners.get());
     volumes[k].volume.reset();
   });
+  for (int k = 0; k < num_boxes; ++k)
+    if (fine[k].triangles.empty()) stats.voxel_sizes[k] = 0.0;
   ReplaceCoarseTriangles(&fine, mesh, &stats);
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return stats;

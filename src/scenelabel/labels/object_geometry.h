@@ -62,6 +62,11 @@ size_t RemoveSupport(LabelMesh* mesh, const Annotations& annotations,
 
 struct RefineOptions {
   double voxel_size = 0.003;  // metres (3 mm scored best on synth: 2, 3, 4 mm measured)
+  // A box whose owned surface (surface ownership) is larger than max_cells voxel faces of
+  // voxel_size is fused coarser, at sqrt(area / max_cells): a box around a whole table and what
+  // stands on it needs neither 3 mm nor the gigabytes and minutes that would cost. 4e5 faces of
+  // 3 mm are 3.6 m², more than the largest object of the benchmark shows (a barrier, about 2.8 m²).
+  double max_cells = 4e5;
   double truncation_voxels = 4.0;
   double margin_m = 0.03;  // the region fused is the box (or what it owns) grown by this
   // A fine triangle takes the owner of the nearest coarse triangle within this distance.
@@ -80,6 +85,7 @@ struct RefineStats {
   int boxes_refined = 0;
   size_t coarse_triangles_replaced = 0;
   size_t fine_triangles = 0;
+  std::vector<double> voxel_sizes;  // per box, metres (0: not refined)
   double seconds = 0.0;
 };
 
