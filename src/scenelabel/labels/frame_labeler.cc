@@ -194,7 +194,8 @@ struct FrameLabeler::Impl {
   // (at most 64 boxes), and with no clipping at the box faces an owned triangle's coverage is
   // its box's amodal mask, whatever lies in front. Otherwise each box's triangles are rendered
   // again on their own (AmodalBounds).
-  bool AmodalInOnePass() const { return !clip_to_box && boxes.size() <= 64; }
+  static constexpr size_t kMaxOnePassBoxes = 64;  // bits of the coverage word
+  bool AmodalInOnePass() const { return !clip_to_box && boxes.size() <= kMaxOnePassBoxes; }
 
   // The steps of Label, for one view.
   struct View;
@@ -218,6 +219,7 @@ struct FrameLabeler::Impl {
   Bounds AmodalBounds(const View& view, int k, const PixelWindow& window) const;
   std::vector<KeypointLabel> LabelKeypoints(const View& view,
                                             const std::vector<Eigen::Vector3d>& keypoint_camera,
+                                            const std::vector<int>& keypoint_pixel,
                                             const std::vector<float>& surface_z,
                                             double tolerance_m) const;
   std::vector<RectangleLabel> LabelRectangles(const View& view) const;
@@ -281,7 +283,7 @@ FrameLabeler::FrameLabeler(LabelMesh mesh, const Annotations& annotations)
   const Mesh& scene = m.label_mesh.mesh;
   m.scene = std::make_unique<Rasterizer>(scene);
   m.scene->SetTriangleValues(m.label_mesh.owner);  // the scene image holds owners
-  if (annotations.boxes.size() <= 64) {
+  if (annotations.boxes.size() <= Impl::kMaxOnePassBoxes) {
     std::vector<uint64_t> bits(scene.triangles.size(), 0);
     for (size_t t = 0; t < bits.size(); ++t)
       if (m.label_mesh.owner[t] >= 0) bits[t] = uint64_t{1} << m.label_mesh.owner[t];
@@ -496,8 +498,8 @@ bool FrameLabeler::Impl::Truncated(const View& view, int k) const {
 // Keypoints, hidden when the rendered surface at their pixel is in front of them.
 std::vector<KeypointLabel> FrameLabeler::Impl::LabelKeypoints(
     const View& view, const std::vector<Eigen::Vector3d>& keypoint_camera,
-    const std::vector<float>& surface_z, double tolerance_m) const {
-  const int w = view.camera.width, h = view.camera.height;
+    const std::vector<int>& keypoint_pixel, const std::vector<float>& surface_z,
+    double tolerance_m) const {
   std::vector<KeypointLabel> out;
   for (int i = 0; i < static_cast<int>(keypoints.size()); ++i) {
     KeypointLabel label;
@@ -507,8 +509,7 @@ std::vector<KeypointLabel> FrameLabeler::Impl::LabelKeypoints(
     label.depth = q.z();
     if (q.z() > 1e-6) {
       label.pixel = view.camera.Project(q);
-      label.in_image = label.pixel.x() >= -0.5 && label.pixel.y() >= -0.5 &&
-                       label.pixel.x() < w - 0.5 && label.pixel.y() < h - 0.5;
+      label.in_image = keypoint_pixel[i] >= 0;  // LabelWindows decided it
       if (label.in_image) {
         const float z = surface_z[i];
         label.visible = z <= 0 || z >= q.z() - tolerance_m;
@@ -564,8 +565,8 @@ FrameLabels FrameLabeler::Label(const PinholeCamera& camera, const Rigid3d& worl
     if (pass.visible[k].count > 0)
       out.boxes.push_back(m.LabelBox(view, static_cast<int>(k), pass.visible[k],
                                      one_pass ? &pass.amodal[k] : nullptr, box_window[k]));
-  out.keypoints =
-      m.LabelKeypoints(view, keypoint_camera, pass.keypoint_surface, keypoint_tolerance_m);
+  out.keypoints = m.LabelKeypoints(view, keypoint_camera, keypoint_pixel, pass.keypoint_surface,
+                                   keypoint_tolerance_m);
   out.rectangles = m.LabelRectangles(view);
   return out;
 }

@@ -511,10 +511,11 @@ void TileScratch::Impl::DrawTile(const PixelWindow& rect, const std::vector<Pixe
   const size_t t = static_cast<size_t>(rect.row0 / kTileSize) * tiles_x + rect.col0 / kTileSize;
   for (uint32_t k = tile_start[t]; k < tile_start[t + 1]; ++k) {
     const Triangle& tri = triangles[tile_items[k]];
-    const int32_t* pv = tri.plane >= 0 ? nullptr : tri.v;
-    const Eigen::Vector3f* p0 = pv ? &cam[pv[0]] : &cam[tri.plane];
-    const Eigen::Vector3f* p1 = pv ? &cam[pv[1]] : &cam[tri.plane + 1];
-    const Eigen::Vector3f* p2 = pv ? &cam[pv[2]] : &cam[tri.plane + 2];
+    // The 1/z plane through its own vertices, or the unclipped triangle's (clipped fans).
+    const bool own = tri.plane < 0;
+    const Eigen::Vector3f* p0 = &cam[own ? tri.v[0] : tri.plane];
+    const Eigen::Vector3f* p1 = &cam[own ? tri.v[1] : tri.plane + 1];
+    const Eigen::Vector3f* p2 = &cam[own ? tri.v[2] : tri.plane + 2];
     LazyPlane plane{{p0, p1, p2}, &camera, {}, 0};
     for (const PixelWindow& part : parts)
       FillTriangle<kCoverage>(screen[tri.v[0]], screen[tri.v[1]], screen[tri.v[2]], &plane,
