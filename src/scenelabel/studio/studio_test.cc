@@ -288,12 +288,18 @@ TEST(BoxTools, IouAndRayBox) {
   EXPECT_FALSE(RayBoxDistance(ray, a));
 }
 
-TEST(Controller, ToolsMakeUndoableEdits) {
+// The controller's tests: WorldMesh's objects picked through, an empty document in a temporary
+// scene, a controller with +y up.
+class Controller : public ::testing::Test {
+ protected:
   TempScene scene;
   std::vector<OrientedBox> truth;
-  ScenePicker picker(WorldMesh(&truth));
-  AnnotationDocument doc(scene.dir);
-  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+  ScenePicker picker{WorldMesh(&truth)};
+  AnnotationDocument doc{scene.dir};
+  StudioController c{&doc, &picker, Eigen::Vector3d::UnitY(), true};
+};
+
+TEST_F(Controller, ToolsMakeUndoableEdits) {
   auto ray_to = [](const Eigen::Vector3d& p) {
     ViewRay r;
     r.origin = p + Eigen::Vector3d(0.8, 1.2, 0.6);
@@ -345,12 +351,7 @@ TEST(Controller, ToolsMakeUndoableEdits) {
 
 // In clutter boxes overlap: a click with the select tool picks the smallest box around the
 // surface point under the cursor, not the box the ray meets first.
-TEST(Controller, SelectPicksTheBoxAroundTheClickedSurface) {
-  TempScene scene;
-  std::vector<OrientedBox> truth;
-  ScenePicker picker(WorldMesh(&truth));
-  AnnotationDocument doc(scene.dir);
-  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+TEST_F(Controller, SelectPicksTheBoxAroundTheClickedSurface) {
   Annotations a;
   BoxAnnotation big;
   big.box.center = truth[0].center;
@@ -379,12 +380,7 @@ TEST(Controller, SelectPicksTheBoxAroundTheClickedSurface) {
   EXPECT_EQ(doc.selection(), (Selection{ItemKind::kBox, 0}));
 }
 
-TEST(Controller, DragMovesTurnsAndResizesTheSelectedBox) {
-  TempScene scene;
-  std::vector<OrientedBox> truth;
-  ScenePicker picker(WorldMesh(&truth));
-  AnnotationDocument doc(scene.dir);
-  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+TEST_F(Controller, DragMovesTurnsAndResizesTheSelectedBox) {
   Annotations a;
   BoxAnnotation b;
   b.box.center = {0, 0.1, 0};
@@ -829,12 +825,7 @@ TEST(StudioInput, UOverASurfaceMakesItHorizontal) {
 
 // A click in the frame preview goes through that frame's camera: the ray meets the point the frame
 // shows at that pixel, and Shift+click there fits the object as in the 3D view.
-TEST(Controller, AClickInAFrameFitsWhatTheFrameShows) {
-  TempScene scene;
-  std::vector<OrientedBox> truth;
-  ScenePicker picker(WorldMesh(&truth));
-  AnnotationDocument doc(scene.dir);
-  StudioController c(&doc, &picker, Eigen::Vector3d::UnitY(), true);
+TEST_F(Controller, AClickInAFrameFitsWhatTheFrameShows) {
   PinholeCamera cam;
   cam.width = 320;
   cam.height = 240;
