@@ -42,6 +42,7 @@ bench: build
 	@bash bench/label.sh $(SCENELABEL)
 	@bash bench/label_speed.sh $(SCENELABEL)
 	@bash bench/label_accuracy.sh $(SCENELABEL) all
+	@bash bench/label_thin.sh $(SCENELABEL) all
 	@bash bench/studio.sh $(SCENELABEL)
 	@bash bench/studio_efficiency.sh $(SCENELABEL) test
 	@bash bench/batch.sh $(SCENELABEL)

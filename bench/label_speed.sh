@@ -87,13 +87,15 @@ half = sum(p > frame / 2 for p in px) / len(px)
 s = r["seconds"]
 voxels = [v for v in r["geometry"].get("fine_voxel_size_m_per_box", []) if v > 0]
 fine = "%.1f-%.1f mm" % (1000 * min(voxels), 1000 * max(voxels)) if voxels else "-"
-print("| %s | %d | %s | %.1f | %.1f | %.1f | %.1f | %.1f | %.0f %% (%.0f %% of frames over half) | %s |" % (
+print("| %s | %d | %s | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.0f %% (%.0f %% of frames over half) | %s |" % (
     name, r["triangles"], fine, s["frames_per_second"], s["labels"], s["geometry"],
-    s["thread_seconds_label"], s["thread_seconds_write"], 100 * mean, 100 * half, rss))
+    s["thread_seconds_label"], s.get("thread_seconds_colour", 0.0), s["thread_seconds_write"],
+    100 * mean, 100 * half, rss))
 PY
 }
-default=$(run "default (surface ownership, re-fused at 3 mm)")
-coarse=$(run "\`--no-refine\`" --no-refine)
+default=$(run "default (surface ownership, re-fused at 3 mm, colour snap)")
+nosnap=$(run "\`--colour-snap 0\` (no colour frame read)" --colour-snap 0)
+coarse=$(run "\`--no-refine --colour-snap 0\`" --no-refine --colour-snap 0)
 cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
 {
   echo "### Label speed in clutter ($(date -u +%Y-%m-%d), $(nproc) cores, $cpu)"
@@ -102,13 +104,15 @@ cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
   echo "integrated at $VOXEL m voxels, labelled on every frame with its user boxes plus one upright box around"
   echo "all of them and the table (grown 5 %), writing every PNG and CSV. Frames/s counts the per-frame stage; the"
   echo "geometry (support surfaces, ownership, re-fusion) runs once before it. Thread seconds: rendering"
-  echo "and deriving the labels, and encoding and writing the files, summed over threads."
+  echo "and deriving the labels, reading the colour frame (a JPEG decode) and snapping the outlines to it,"
+  echo "and encoding and writing the files, summed over threads."
   echo
   echo "Scene mesh: $(python3 -c "import json; print(json.load(open('$S/scene/integrate_report.json'))['mesh']['triangles'])") triangles."
   echo
-  echo "| labels | label mesh triangles | re-fusion voxels | frames/s | frames wall s | geometry s | render thread s | write thread s | large box's share of the frame (mean) | peak RSS MB |"
-  echo "|---|---|---|---|---|---|---|---|---|---|"
+  echo "| labels | label mesh triangles | re-fusion voxels | frames/s | frames wall s | geometry s | render thread s | colour thread s | write thread s | large box's share of the frame (mean) | peak RSS MB |"
+  echo "|---|---|---|---|---|---|---|---|---|---|---|"
   echo "$default"
+  echo "$nosnap"
   echo "$coarse"
   echo
   echo "Target: >= 30 frames/s (issue 11, section 5)."

@@ -202,6 +202,45 @@ TEST_F(LabelE2E, LabelsEveryFrameAndScoresWellAgainstGroundTruth) {
   EXPECT_LT(paper_masks["mask_iou_mean"].get<double>(), scores["mask_iou_mean"].get<double>());
 }
 
+// The thin-part case at a small scale: one bare 1.5 cm pole seen from 1.5 m (synth's thin-pole
+// layout, 960x720 colour, 40 frames, the true poses), about seven colour pixels but one or two
+// depth pixels wide. The re-fusion keeps it whole and the colour snap puts its outline on the
+// colour edges; without the snap the outline is the depth's.
+TEST(LabelThinPart, APoleTwoDepthPixelsWideKeepsItsPixels) {
+  TempDir dir;
+  const fs::path cap = dir.path() / "cap", scene = dir.path() / "ds" / "cap";
+  ASSERT_EQ(RunCli({"synth", cap.string(), "--preset", "clutter", "--layout", "thin-pole", "--seed",
+                    "5", "--frames", "40", "--width", "960", "--height", "720", "-q"})
+                .exit_code,
+            0);
+  ASSERT_EQ(RunCli({"import", cap.string(), "--out", (dir.path() / "ds").string(), "-q"}).exit_code,
+            0);
+  fs::copy_file(scene / "ground_truth" / "frames.csv", scene / "frames.csv",
+                fs::copy_options::overwrite_existing);
+  ASSERT_EQ(RunCli({"integrate", scene.string(), "--skip-mapping", "--voxel-size", "0.01", "-q"})
+                .exit_code,
+            0);
+  auto pole_iou = [&](const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"label", scene.string(), "-q"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    EXPECT_EQ(RunCli(args).exit_code, 0);
+    const nlohmann::json scores =
+        nlohmann::json::parse(RunCli({"eval", "labels", scene.string(), "--json"}).out);
+    EXPECT_EQ(scores["objects"].size(), 1u);
+    return scores["mask_iou_mean"].get<double>();
+  };
+  const double unsnapped = pole_iou({"--colour-snap", "0"});
+  const nlohmann::json report = ReadJson(scene / "labels" / "label_report.json");
+  EXPECT_FALSE(report["colour_snap"]["applied"].get<bool>());
+  const double snapped = pole_iou({});
+  const nlohmann::json snapped_report = ReadJson(scene / "labels" / "label_report.json");
+  EXPECT_TRUE(snapped_report["colour_snap"]["applied"].get<bool>());
+  EXPECT_GT(snapped_report["seconds"]["thread_seconds_colour"].get<double>(), 0.0);
+  std::printf("pole mask IoU: %.3f snapped, %.3f as the depth draws it\n", snapped, unsnapped);
+  EXPECT_GT(snapped, 0.9);
+  EXPECT_GT(snapped, unsnapped + 0.05);
+}
+
 TEST_F(LabelE2E, FramesAndEverySelectFrames) {
   const fs::path scene = CopyScene("some");
   ASSERT_EQ(

@@ -49,9 +49,40 @@ void AddRefineOptions(CLI::App* cmd, RefineOptions* fine, bool* no_refine) {
                 "Label with the scene mesh as fused, without re-fusing each box finer");
   cmd->add_option("--fine-voxel", fine->voxel_size, "Voxel size of the per-box re-fusion, metres")
       ->capture_default_str();
+  cmd->add_option("--fine-behind", fine->behind_voxels,
+                  "How far behind a surface the re-fusion still updates, fine voxels (0: the "
+                  "truncation, 4)")
+      ->capture_default_str();
+  cmd->add_option("--fine-thin-behind", fine->thin_behind_voxels,
+                  "The same for boxes thinner than twice the truncation distance (0: as "
+                  "--fine-behind)")
+      ->capture_default_str();
   cmd->add_option("--fine-cells", fine->max_cells,
                   "A box owning more surface than this many faces of --fine-voxel is re-fused "
                   "coarser, to keep this many")
+      ->capture_default_str();
+}
+
+// The per-frame steps' options: the colour snap (labels/colour_snap.h), the pose fitness a frame
+// needs, the depth check.
+void AddFrameOptions(CLI::App* cmd, LabelOptions* o) {
+  cmd->add_option("--colour-snap", o->colour_snap.band_px,
+                  "Move each outline onto the colour frame's edges within this many pixels (reads "
+                  "every colour frame; 0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--colour-snap-radius", o->colour_snap.radius_px,
+                  "The colour snap's window radius, pixels")
+      ->capture_default_str();
+  cmd->add_option("--colour-snap-contrast", o->colour_snap.min_contrast,
+                  "The colour snap moves a pixel only where the object's and the background's "
+                  "mean colours differ by this much (RGB distance, colour in 0..1)")
+      ->capture_default_str();
+  cmd->add_option("--min-fitness", o->min_fitness,
+                  "Drop frames whose pose fitness in integrate_report.json is below this")
+      ->capture_default_str();
+  cmd->add_option("--depth-check", o->depth_check_m,
+                  "Clear labelled pixels where the frame's depth is nearer than the mesh by more "
+                  "than this many metres (0 = off)")
       ->capture_default_str();
 }
 
@@ -88,13 +119,7 @@ void AddLabelCommand(CLI::App& app) {
   cmd->add_flag("--no-support-removal", args->no_support,
                 "Keep floor and wall pieces inside a box as part of the object");
   AddRefineOptions(cmd, &o.fine, &args->no_refine);
-  cmd->add_option("--min-fitness", o.min_fitness,
-                  "Drop frames whose pose fitness in integrate_report.json is below this")
-      ->capture_default_str();
-  cmd->add_option("--depth-check", o.depth_check_m,
-                  "Clear labelled pixels where the frame's depth is nearer than the mesh by more "
-                  "than this many metres (0 = off)")
-      ->capture_default_str();
+  AddFrameOptions(cmd, &o);
   cmd->callback([args]() {
     LabelOptions options = args->options;
     options.ownership = args->ownership == "box" ? LabelOptions::Ownership::kBox
@@ -107,6 +132,11 @@ void AddLabelCommand(CLI::App& app) {
                               {"depth_check_m", "--depth-check"},
                               {"fine.voxel_size", "--fine-voxel"},
                               {"fine.max_cells", "--fine-cells"},
+                              {"fine.behind_voxels", "--fine-behind"},
+                              {"fine.thin_behind_voxels", "--fine-thin-behind"},
+                              {"colour_snap.band_px", "--colour-snap"},
+                              {"colour_snap.radius_px", "--colour-snap-radius"},
+                              {"colour_snap.min_contrast", "--colour-snap-contrast"},
                               {"reach.reach_min_m", "--reach"},
                               {"reach.reach_fraction", "--reach-fraction"},
                               {"reach.reach_max_m", "--reach-max"},

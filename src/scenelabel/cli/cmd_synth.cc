@@ -35,7 +35,7 @@ void AddSynthCommand(CLI::App& app) {
       ->default_str("simple");
   cmd->add_option("--layout", args->options.layout,
                   "clutter: auto (from the seed), touching, side-by-side, stacked, table, shelf, "
-                  "container or wall")
+                  "container, wall, or thin-pole (one 1.5 cm pole alone, chosen by name only)")
       ->capture_default_str();
   cmd->add_option("--objects", args->options.objects,
                   "Number of objects (1..12; 0: the preset's, simple 5, clutter 6..8)")

@@ -198,7 +198,7 @@ std::unique_ptr<FrameLabeler> BuildLabeler(const fs::path& scene, const LabelInp
   scene_mesh = Mesh();
   if (options.remove_support && !surface)
     result->support_triangles = RemoveSupport(&label_mesh, in.annotations, options.support);
-  if (options.refine || options.depth_check_m > 0) {
+  if (options.refine || options.depth_check_m > 0 || options.colour_snap.band_px > 0) {
     FrameLoadOptions load;
     load.confidence_threshold = options.fine.confidence_threshold;
     load.max_depth = options.fine.max_depth;
@@ -220,7 +220,8 @@ void LabelFrames(const LabelInputs& in, const FrameChoice& choice, const FrameLa
                  const SceneFrames* frames, const LabelOptions& options, const LabelsLayout& out,
                  LabelResult* result) {
   Progress progress("label", static_cast<long long>(choice.to_label.size()));
-  std::atomic<long long> objects{0}, label_ns{0}, write_ns{0};
+  std::atomic<long long> objects{0}, label_ns{0}, colour_ns{0}, write_ns{0};
+  const bool snap = options.colour_snap.band_px > 0 && frames && frames->has_color();
   auto nanoseconds = [](Clock::duration d) {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(d).count();
   };
@@ -234,11 +235,14 @@ void LabelFrames(const LabelInputs& in, const FrameChoice& choice, const FrameLa
       check->tolerance_m = options.depth_check_m;
     }
     const auto t0 = Clock::now();
-    const FrameLabels labels = labeler.Label(in.intrinsics.color, in.poses[i], check.get());
+    FrameLabels labels = labeler.Label(in.intrinsics.color, in.poses[i], check.get());
+    const auto t_rendered = Clock::now();
+    if (snap) SnapToColour(frames->LoadColor(i, 1), options.colour_snap, &labels);
     const auto t1 = Clock::now();
     WriteFrameLabelFiles(out, FrameStem(in.records[i].frame), labels, in.annotations);
     KillPoint("label.frame-written");
-    label_ns += nanoseconds(t1 - t0);
+    label_ns += nanoseconds(t_rendered - t0);
+    colour_ns += nanoseconds(t1 - t_rendered);
     write_ns += nanoseconds(Clock::now() - t1);
     objects += static_cast<long long>(labels.boxes.size());
     progress.Advance();
@@ -247,6 +251,8 @@ void LabelFrames(const LabelInputs& in, const FrameChoice& choice, const FrameLa
   result->objects = objects;
   result->seconds_label_frames = 1e-9 * static_cast<double>(label_ns);
   result->seconds_write_frames = 1e-9 * static_cast<double>(write_ns);
+  result->seconds_colour_frames = 1e-9 * static_cast<double>(colour_ns);
+  result->colour_snapped = snap;
 }
 
 nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const FrameChoice& choice,
@@ -277,6 +283,11 @@ nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const F
         {"fine_max_cells", options.fine.max_cells},
         {"fine_voxel_size_m_per_box", result.refine.voxel_sizes}}},
       {"depth_check_m", options.depth_check_m},
+      {"colour_snap",
+       {{"band_px", options.colour_snap.band_px},
+        {"radius_px", options.colour_snap.radius_px},
+        {"min_contrast", options.colour_snap.min_contrast},
+        {"applied", result.colour_snapped}}},
       {"min_fitness", options.min_fitness},
       {"annotations", PathInScene(in.annotations_path, scene)},
       {"metadata", PathInScene(in.metadata_path, scene)},
@@ -288,6 +299,7 @@ nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const F
         {"frames_per_second",
          result.seconds_labels > 0 ? result.frames_labelled / result.seconds_labels : 0.0},
         {"thread_seconds_label", result.seconds_label_frames},
+        {"thread_seconds_colour", result.seconds_colour_frames},
         {"thread_seconds_write", result.seconds_write_frames}}}};
 }
 
@@ -304,6 +316,7 @@ void LabelOptions::Validate() const {
   ValidateNested("support_surfaces", [this] { support_surfaces.Validate(); });
   ValidateNested("reach", [this] { reach.Validate(); });
   ValidateNested("fine", [this] { fine.Validate(); });
+  ValidateNested("colour_snap", [this] { colour_snap.Validate(); });
 }
 
 LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "scenelabel/io/annotations.h"
+#include "scenelabel/labels/colour_snap.h"
 #include "scenelabel/labels/object_geometry.h"
 
 namespace scenelabel {
@@ -36,6 +37,9 @@ struct LabelOptions {
   SupportSurfaceOptions support_surfaces;  // kSurface's
   OwnershipOptions reach;                  // kSurface's
   RefineOptions fine;
+  // Each frame's object outlines moved onto its colour edges (colour_snap.h; reads and decodes
+  // every labelled colour frame; depth-only scenes are left as drawn). band_px 0 turns it off.
+  ColourSnapOptions colour_snap;
   // Frames whose per-frame fitness in integrate_report.json is below this are dropped.
   double min_fitness = 0.5;
   // Labelled pixels where the frame's own depth is nearer than the rendered surface by more than
@@ -56,8 +60,10 @@ struct LabelResult {
   double seconds_geometry = 0.0;
   double seconds_labels = 0.0;  // wall time of the frame loop
   // Thread time summed over frames, per step (what bounds the frame rate).
-  double seconds_label_frames = 0.0;  // rendering and deriving the labels
-  double seconds_write_frames = 0.0;  // encoding PNGs and writing the files
+  double seconds_label_frames = 0.0;   // rendering and deriving the labels
+  double seconds_colour_frames = 0.0;  // reading the colour frames and snapping to them
+  bool colour_snapped = false;         // the outlines were snapped (a colour scene, band > 0)
+  double seconds_write_frames = 0.0;   // encoding PNGs and writing the files
 };
 
 LabelResult LabelScene(const std::filesystem::path& scene, const LabelOptions& options);

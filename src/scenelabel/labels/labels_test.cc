@@ -7,6 +7,7 @@
 
 #include "scenelabel/io/image_io.h"
 #include "scenelabel/io/ply_io.h"
+#include "scenelabel/labels/colour_snap.h"
 #include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/labels/label_files.h"
 #include "scenelabel/labels/label_scene.h"
@@ -429,6 +430,75 @@ TEST(SurfaceOwnership, TouchingObjectsInOverlappingBoxesGetTheirOwnSurfaces) {
   const cv::Mat truth = scene.Mask(camera, pose), labels = boxes.Label(camera, pose).instance;
   EXPECT_LT(MaskIou(truth, labels, 1), 0.95);
   EXPECT_LT(MaskIou(truth, labels, 2), 0.95);
+}
+
+// A dark 14-pixel bar on a light wall, as a thin pole looks; the labels drawn from a coarse mesh
+// are three pixels too wide on the left and two too narrow on the right.
+struct SnapScene {
+  cv::Mat bgr = cv::Mat(60, 80, CV_8UC3, cv::Scalar(190, 200, 210));
+  FrameLabels labels;
+  SnapScene() {
+    bgr(cv::Rect(30, 5, 14, 50)).setTo(cv::Scalar(40, 30, 90));
+    labels.instance = cv::Mat(60, 80, CV_16UC1, cv::Scalar(0));
+    labels.instance(cv::Rect(27, 5, 15, 50)).setTo(1);
+    BoxLabel box;
+    box.instance = 0;
+    box.visible_pixels = 15 * 50;
+    box.amodal_pixels = box.visible_pixels;
+    box.visible_box = {27, 5, 42, 55};
+    box.visible_fraction = 1.0;
+    labels.boxes.push_back(box);
+  }
+};
+
+TEST(ColourSnap, MovesAnOutlineOntoTheColourEdgeWithinTheBand) {
+  SnapScene s;
+  ColourSnapOptions o;
+  o.band_px = 3;
+  o.radius_px = 8;
+  SnapToColour(s.bgr, o, &s.labels);
+  long long wrong = 0;
+  for (int r = 0; r < 60; ++r)
+    for (int c = 0; c < 80; ++c) {
+      const bool bar = c >= 30 && c < 44 && r >= 5 && r < 55;
+      wrong += (s.labels.instance.at<uint16_t>(r, c) == 1) != bar;
+    }
+  EXPECT_LE(wrong, 10);  // of 750 bar pixels; before, 250 were wrong
+  ASSERT_EQ(s.labels.boxes.size(), 1u);
+  const BoxLabel& b = s.labels.boxes[0];
+  EXPECT_EQ(b.visible_pixels, cv::countNonZero(s.labels.instance == 1));
+  EXPECT_NEAR(b.visible_box.x_min, 30, 1);
+  EXPECT_NEAR(b.visible_box.x_max, 44, 1);
+  EXPECT_GE(b.amodal_pixels, b.visible_pixels);
+  EXPECT_LE(b.visible_fraction, 1.0);
+}
+
+TEST(ColourSnap, OffChangesNothingAndNeighboursKeepTheirPixels) {
+  SnapScene s;
+  // A second object right of the bar, touching the labelled mask.
+  s.labels.instance(cv::Rect(42, 5, 10, 50)).setTo(2);
+  BoxLabel neighbour = s.labels.boxes[0];
+  neighbour.instance = 1;
+  neighbour.visible_box = {42, 5, 52, 55};
+  neighbour.visible_pixels = 500;
+  s.labels.boxes.push_back(neighbour);
+  const cv::Mat before = s.labels.instance.clone();
+  ColourSnapOptions off;
+  off.band_px = 0;
+  SnapToColour(s.bgr, off, &s.labels);
+  EXPECT_EQ(cv::countNonZero(s.labels.instance != before), 0);
+  ColourSnapOptions on;
+  on.band_px = 3;
+  on.radius_px = 8;
+  SnapToColour(s.bgr, on, &s.labels);
+  // Object 2's pixels on the bar's colour (columns 42 and 43), which object 1 would take from
+  // the background, stay object 2's: only object and background trade.
+  for (int r = 5; r < 55; ++r)
+    for (int c = 42; c < 44; ++c)
+      EXPECT_EQ(s.labels.instance.at<uint16_t>(r, c), 2) << r << "," << c;
+  EXPECT_EQ(s.labels.instance.at<uint16_t>(30, 29), 0);  // object 1's too-wide left side went
+  on.band_px = -1;
+  EXPECT_THROW(on.Validate(), OptionError);
 }
 
 }  // namespace

@@ -54,6 +54,10 @@ void RefineOptions::Validate() const {
     throw OptionError("voxel_size", "metres in 0.001..0.05");
   if (!(truncation_voxels >= 1.5 && truncation_voxels <= 20))
     throw OptionError("truncation_voxels", "voxels in 1.5..20");
+  for (const auto& [name, v] : {std::pair{"behind_voxels", behind_voxels},
+                                std::pair{"thin_behind_voxels", thin_behind_voxels}})
+    if (!(v == 0 || (v >= 1 && v <= truncation_voxels)))
+      throw OptionError(name, "0 (the truncation) or voxels in [1, the truncation]");
   if (!(margin_m >= 0 && margin_m <= 1)) throw OptionError("margin_m", "metres in 0..1");
   if (!(min_weight >= 1)) throw OptionError("min_weight", "a number >= 1");
   if (!(max_cells >= 1e3 && max_cells <= 1e9))
@@ -262,9 +266,18 @@ struct BoxVolume {
   std::array<Eigen::Vector3d, 8> region;
 };
 
+// How far behind the surface box k's re-fusion updates (TsdfOptions::behind_voxels): a box thinner
+// than twice the truncation distance holds an object that the views from its far side would
+// widen, so it gets the shorter band.
+double BehindVoxels(const OrientedBox& box, double voxel_size, const RefineOptions& options) {
+  const bool thin = box.dimensions.minCoeff() < 2 * options.truncation_voxels * voxel_size;
+  return thin && options.thin_behind_voxels > 0 ? options.thin_behind_voxels
+                                                : options.behind_voxels;
+}
+
 std::vector<BoxVolume> BoxVolumes(const std::vector<Eigen::AlignedBox3d>& regions,
                                   const std::vector<double>& voxel_sizes,
-                                  const RefineOptions& options) {
+                                  const Annotations& annotations, const RefineOptions& options) {
   std::vector<BoxVolume> volumes;
   for (size_t k = 0; k < regions.size(); ++k) {
     const Eigen::AlignedBox3d& r = regions[k];
@@ -273,6 +286,7 @@ std::vector<BoxVolume> BoxVolumes(const std::vector<Eigen::AlignedBox3d>& region
       TsdfOptions o;
       o.voxel_size = voxel_sizes[k];
       o.truncation_voxels = options.truncation_voxels;
+      o.behind_voxels = BehindVoxels(annotations.boxes[k].box, o.voxel_size, options);
       o.max_depth = options.max_depth;
       o.allocation_stride = 1;
       o.bounds = r;
@@ -425,9 +439,11 @@ Mesh FineBoxMesh(const TsdfVolume& volume, int k, const OrientedBox& box, const 
     Eigen::Vector3f n = m.normals[tri.x()] + m.normals[tri.y()] + m.normals[tri.z()];
     n = n.norm() > 0 ? n.normalized() : Eigen::Vector3f::Zero();
     const int owner = owners->Owner(centroid, n);
-    keep[t] = owner == k                                                              ? 1
-              : owner == CoarseOwners::kNone && box.Contains(centroid.cast<double>()) ? 2
-                                                                                      : 0;
+    keep[t] = owner == k ? 1
+              : owner == CoarseOwners::kNone &&
+                      box.Contains(centroid.cast<double>(), options.unowned_margin_m)
+                  ? 2
+                  : 0;
   }
   if (owners) KeepUnownedOnlyBesideOwned(m, &keep);
   if (support && !owners) {
@@ -490,7 +506,7 @@ RefineStats RefineObjects(const SceneFrames& frames, const std::vector<Rigid3d>&
   const std::vector<Eigen::AlignedBox3d> regions =
       FineRegions(*mesh, annotations, options, surface_owners);
   stats.voxel_sizes = FineVoxelSizes(*mesh, num_boxes, options, surface_owners);
-  std::vector<BoxVolume> volumes = BoxVolumes(regions, stats.voxel_sizes, options);
+  std::vector<BoxVolume> volumes = BoxVolumes(regions, stats.voxel_sizes, annotations, options);
   FuseBoxVolumes(frames, poses, use, &volumes);
   std::unique_ptr<CoarseOwners> owners;
   if (surface_owners)

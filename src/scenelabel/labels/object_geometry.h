@@ -68,9 +68,17 @@ struct RefineOptions {
   // 3 mm are 3.6 m², more than the largest object of the benchmark shows (a barrier, about 2.8 m²).
   double max_cells = 4e5;
   double truncation_voxels = 4.0;
+  double behind_voxels = 0.0;  // TsdfOptions::behind_voxels (0: the truncation)
+  // The same for a box thinner than twice the truncation distance (a pole, a stem), whose views
+  // from one side would otherwise widen it on the other; 0: behind_voxels.
+  double thin_behind_voxels = 3.0;
   double margin_m = 0.03;  // the region fused is the box (or what it owns) grown by this
   // A fine triangle takes the owner of the nearest coarse triangle within this distance.
   double owner_radius_m = 0.02;
+  // Where the coarse mesh has nothing within owner_radius_m (a thin part it missed), a fine
+  // triangle is the box's when it lies within this distance of the box and joins its owned fine
+  // surface.
+  double unowned_margin_m = 0.01;
   float min_weight = 3.0f;
   // The fine mesh is decimated where that moves it by at most this (metres; 0 = keep it all).
   double simplify_error_m = 0.0003;

@@ -97,6 +97,51 @@ TEST(TsdfVolume, SphereMeshLiesOnTheSurfaceWithOutwardNormals) {
   EXPECT_NEAR(front, 0.02, 0.005);
 }
 
+// Depth of a vertical rod (axis along the camera's y through c, radius r) seen from the origin.
+cv::Mat RodDepth(const PinholeCamera& cam, const Eigen::Vector3d& c, double r) {
+  cv::Mat depth(cam.height, cam.width, CV_32FC1, cv::Scalar(0));
+  for (int v = 0; v < cam.height; ++v) {
+    for (int u = 0; u < cam.width; ++u) {
+      const Eigen::Vector3d d = cam.Unproject({double(u), double(v)}, 1.0);  // z = 1
+      const double a = d.x() * d.x() + 1.0, b = -2 * (d.x() * c.x() + c.z());
+      const double disc = b * b - 4 * a * (c.x() * c.x() + c.z() * c.z() - r * r);
+      if (disc >= 0) depth.at<float>(v, u) = static_cast<float>((-b - std::sqrt(disc)) / (2 * a));
+    }
+  }
+  return depth;
+}
+
+// The median distance of a mesh's vertices from the vertical axis through `centre`.
+double MedianRadius(const Mesh& mesh, const Eigen::Vector3d& centre) {
+  std::vector<double> r;
+  for (const Eigen::Vector3f& v : mesh.vertices)
+    r.push_back(std::hypot(v.x() - centre.x(), v.z() - centre.z()));
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  return r.empty() ? 0.0 : r[r.size() / 2];
+}
+
+TEST(TsdfVolume, AShortBandBehindTheSurfaceKeepsAThinRodThin) {
+  const PinholeCamera cam = SmallCamera();
+  const Eigen::Vector3d centre(0, 0, 0.6);
+  const double radius = 0.008;  // 1.6 cm across, about four pixels; the truncation is 1.2 cm
+  auto fused_radius = [&](double behind_voxels) {
+    TsdfOptions options;
+    options.voxel_size = 0.003;
+    options.behind_voxels = behind_voxels;
+    TsdfVolume volume(options);
+    for (int k = 0; k < 12; ++k) {  // views all around the rod
+      const double a = k * M_PI / 6;
+      const Eigen::Vector3d eye = centre + 0.6 * Eigen::Vector3d(std::sin(a), 0, -std::cos(a));
+      const Rigid3d pose(Eigen::Quaterniond(Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitY())), eye);
+      volume.Integrate(RodDepth(cam, pose.Inverse() * centre, radius), cam, cv::Mat(), cam, pose);
+    }
+    return MedianRadius(volume.ExtractMesh(1.0f), centre);
+  };
+  const double symmetric = fused_radius(0.0), short_band = fused_radius(2.0);
+  EXPECT_GT(symmetric - radius, 0.001) << symmetric;  // widened by the far side's views
+  EXPECT_LT(std::abs(short_band - radius), std::abs(symmetric - radius) / 2) << short_band;
+}
+
 TEST(TsdfVolume, EmptyDepthAddsNothingAndMeshIsEmpty) {
   TsdfVolume volume(TsdfOptions{});
   const PinholeCamera cam = SmallCamera();
@@ -116,6 +161,11 @@ TEST(TsdfOptions, RejectsNonsense) {
   o = TsdfOptions();
   o.max_depth = 0.05;
   EXPECT_EQ(FieldRejected(o), "max_depth");
+  o = TsdfOptions();
+  o.behind_voxels = 0.5;
+  EXPECT_EQ(FieldRejected(o), "behind_voxels");
+  o.behind_voxels = o.truncation_voxels + 1;
+  EXPECT_EQ(FieldRejected(o), "behind_voxels");
 }
 
 TEST(MappingOptions, DefaultsPassAndEachFieldIsNamed) {

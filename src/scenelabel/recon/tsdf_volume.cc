@@ -22,6 +22,8 @@ void TsdfOptions::Validate() const {
     throw OptionError("voxel_size", "metres in 0.001..0.2");
   if (!(truncation_voxels >= 1.5 && truncation_voxels <= 20))
     throw OptionError("truncation_voxels", "voxels in 1.5..20");
+  if (!(behind_voxels == 0 || (behind_voxels >= 1 && behind_voxels <= truncation_voxels)))
+    throw OptionError("behind_voxels", "0 (the truncation) or voxels in [1, the truncation]");
   if (!(min_depth >= 0)) throw OptionError("min_depth", "metres >= 0");
   if (!(max_depth > min_depth && max_depth <= 20))
     throw OptionError("max_depth", "metres in (min_depth, 20]");
@@ -200,6 +202,10 @@ void TsdfVolume::UpdateBlock(const Frame& frame, Block* block) const {
   const Eigen::Matrix3d Rc = frame.camera_from_world.rotation.toRotationMatrix();
   const Eigen::Vector3d tc = frame.camera_from_world.translation;
   const float inv_trunc = static_cast<float>(1.0 / frame.truncation);
+  const float min_value =
+      options_.behind_voxels > 0
+          ? static_cast<float>(-options_.behind_voxels / options_.truncation_voxels)
+          : -1.0f;
   const float max_weight = options_.max_weight;
   const bool has_color = !frame.color_bgr.empty();
   const Eigen::Vector3d origin = block->coord.cast<double>() * (voxel * kBlockSize);
@@ -220,7 +226,7 @@ void TsdfVolume::UpdateBlock(const Frame& frame, Block* block) const {
         const float d = frame.depth_m.ptr<float>(pixel->y)[pixel->x];
         if (!(d >= frame.min_depth && d <= frame.max_depth)) continue;
         const float sdf = d - static_cast<float>(p.z());
-        if (sdf * inv_trunc < -1.0f) continue;
+        if (sdf * inv_trunc < min_value) continue;
         const float value = std::min(1.0f, sdf * inv_trunc);
         const float w = v->weight;
         v->tsdf = (v->tsdf * w + value) / (w + 1.0f);

@@ -21,7 +21,11 @@ namespace scenelabel {
 struct TsdfOptions {
   double voxel_size = 0.01;        // metres
   double truncation_voxels = 4.0;  // truncation distance = truncation_voxels * voxel_size
-  double min_depth = 0.1;          // metres; depth outside [min_depth, max_depth] is ignored
+  // How far behind the observed surface a voxel is still updated, in voxels (0: the truncation
+  // distance). Shorter keeps a thin object thin: with a symmetric band, the views from one side
+  // mark the space just outside the other side as inside the object.
+  double behind_voxels = 0.0;
+  double min_depth = 0.1;  // metres; depth outside [min_depth, max_depth] is ignored
   double max_depth = 3.0;
   float max_weight = 128.0f;  // a running average over at most this many observations
   int allocation_stride = 2;  // every n-th depth pixel (in rows and columns) allocates blocks

@@ -216,6 +216,20 @@ SynthModel Pole(Draw& d) {
   return m;
 }
 
+}  // namespace
+
+SynthModel ThinPole(float diameter, float height, std::mt19937_64& rng) {
+  Draw d(rng);
+  SynthModel m;
+  m.variant = "thin pole";
+  const Material metal = Paint(Near(d, {0.5f, 0.5f, 0.52f}, 0.3f), 0.7f, 1, 25);
+  m.parts.push_back({MakeLathe({{diameter / 2, 0}, {diameter / 2, height}}, 16), metal});
+  FinishModel(&m);
+  return m;
+}
+
+namespace {
+
 SynthModel Bottle(Draw& d) {
   SynthModel m;
   m.variant = "bottle";

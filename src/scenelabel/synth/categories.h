@@ -51,6 +51,9 @@ struct SynthModel {
 // An object of the class, drawn from its family of shapes.
 SynthModel BuildClutterObject(int class_id, std::mt19937_64& rng);
 
+// A bare pole of the given diameter and height (metres), metal-coloured: the thin-part benchmark's.
+SynthModel ThinPole(float diameter, float height, std::mt19937_64& rng);
+
 enum class Furniture { kTable, kShelf, kChair, kOpenContainer, kBin, kCabinet };
 const char* FurnitureName(Furniture kind);
 SynthModel BuildFurniture(Furniture kind, std::mt19937_64& rng);

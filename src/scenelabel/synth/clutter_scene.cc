@@ -58,12 +58,13 @@ class ClutterBuilder {
   explicit ClutterBuilder(const ClutterWorldOptions& options)
       : options_(options), rng_(options.seed * 6364136223846793005ULL + 1442695040888963407ULL) {
     mode_ = options.mode == ClutterMode::kNumModes
-                ? static_cast<ClutterMode>(options.seed % static_cast<int>(ClutterMode::kNumModes))
+                ? static_cast<ClutterMode>(options.seed % kNumSeededClutterModes)
                 : options.mode;
   }
 
   SynthWorld Build() {
     world_.layout = ClutterModeName(mode_);
+    if (mode_ == ClutterMode::kThinPole) return BuildThinPole();
     ChooseObjects();
     AddRoom();
     AddCentralFurniture();
@@ -81,6 +82,26 @@ class ClutterBuilder {
  private:
   float U(float lo, float hi) { return std::uniform_real_distribution<float>(lo, hi)(rng_); }
   bool Chance(float p) { return U(0, 1) < p; }
+
+  // One pole of 1.5 cm diameter and 1 m, alone in the middle of the room, with no base to stand
+  // on; the camera walks around it at 1.5 m, looking at its middle.
+  SynthWorld BuildThinPole() {
+    models_.push_back(ThinPole(0.015f, 1.0f, rng_));
+    class_ids_.push_back(kPole);
+    placed_object_.assign(1, false);
+    object_pose_.resize(1);
+    AddRoom();
+    Footprint f;
+    f.yaw = U(0, kPi);
+    f.half = Vec2(models_[0].size.x() / 2, models_[0].size.z() / 2);
+    PlaceObject(0, f, 0.0f);
+    Emit();
+    world_.view.center = Vec2::Zero();
+    world_.view.radius = 1.5f;
+    world_.view.target_height = 0.5f;
+    for (SynthSurface& s : world_.surfaces) s.mesh.ComputeVertexNormals();
+    return std::move(world_);
+  }
 
   // Six to eight objects: distinct categories first (all eight over a few scenes), then a second
   // food item or bottle.
@@ -482,6 +503,8 @@ const char* ClutterModeName(ClutterMode mode) {
       return "container";
     case ClutterMode::kWall:
       return "wall";
+    case ClutterMode::kThinPole:
+      return "thin-pole";
     case ClutterMode::kNumModes:
       break;
   }

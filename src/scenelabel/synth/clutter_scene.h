@@ -21,18 +21,22 @@ enum class ClutterMode {
   kShelf,       // small objects on the boards of an open shelf
   kContainer,   // small objects inside an open cardboard container
   kWall,        // against a wall, the camera on the open side
+  kThinPole,    // one 1.5 cm pole alone, seen from 1.5 m (the thin-part benchmark; by name only)
   kNumModes
 };
 
-// "touching", "side-by-side", "stacked", "table", "shelf", "container", "wall".
+// The modes consecutive seeds cycle through: all but the thin pole.
+constexpr int kNumSeededClutterModes = static_cast<int>(ClutterMode::kThinPole);
+
+// "touching", "side-by-side", "stacked", "table", "shelf", "container", "wall", "thin-pole".
 const char* ClutterModeName(ClutterMode mode);
 std::optional<ClutterMode> FindClutterMode(const std::string& name);
 
 struct ClutterWorldOptions {
   uint64_t seed = 0;
   int num_objects = 0;  // 0: six to eight, drawn from the seed; else 1..12
-  // The mode; kNumModes picks one from the seed (seed % kNumModes, so consecutive seeds cycle
-  // through all of them).
+  // The mode; kNumModes picks one from the seed (seed % kNumSeededClutterModes, so consecutive
+  // seeds cycle through all but the thin pole).
   ClutterMode mode = ClutterMode::kNumModes;
 };
 

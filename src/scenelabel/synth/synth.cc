@@ -178,8 +178,9 @@ void SynthOptions::Validate() const {
   if (frames < 2 || frames > 100000) throw OptionError("frames", "2..100000 frames");
   if (objects < 0 || objects > 12) throw OptionError("objects", "1..12 objects (0: the preset's)");
   if (layout != "auto" && !FindClutterMode(layout))
-    throw OptionError("layout",
-                      "auto, touching, side-by-side, stacked, table, shelf, container or wall");
+    throw OptionError(
+        "layout",
+        "auto, touching, side-by-side, stacked, table, shelf, container, wall or thin-pole");
   if (!(noise >= 0 && noise <= 10)) throw OptionError("noise", "a factor in 0..10");
   if (color_width < 16 || color_height < 16 || color_width % 2 || color_height % 2)
     throw OptionError("color_size", "even colour sizes of at least 16");

@@ -32,7 +32,7 @@ struct SynthOptions {
   SynthPreset preset = SynthPreset::kSimple;
   // The clutter preset's arrangement: "auto" (from the seed: consecutive seeds cycle through all)
   // or a ClutterModeName ("touching", "side-by-side", "stacked", "table", "shelf", "container",
-  // "wall").
+  // "wall"; "thin-pole", the thin-part benchmark's single 1.5 cm pole, is chosen by name only).
   std::string layout = "auto";
   int objects = 0;     // 0: the preset's (simple 5, clutter 6..8); else 1..12
   double noise = 1.0;  // scales depth noise and odometry drift; 0 = exact data

@@ -80,7 +80,7 @@ void ExpectTightBox(const SynthWorld& world, int instance, const OrientedBox& bo
 }
 
 TEST(ClutterWorld, EveryModeGivesTightBoxesAndObjectsThatDoNotInterpenetrate) {
-  for (int m = 0; m < static_cast<int>(ClutterMode::kNumModes); ++m) {
+  for (int m = 0; m < kNumSeededClutterModes; ++m) {
     ClutterWorldOptions options;
     options.seed = 100 + m;
     options.mode = static_cast<ClutterMode>(m);
@@ -119,6 +119,25 @@ TEST(ClutterWorld, EveryModeGivesTightBoxesAndObjectsThatDoNotInterpenetrate) {
   }
 }
 
+TEST(ClutterWorld, TheThinPoleStandsAloneAndIsSeenFromOneAndAHalfMetres) {
+  ClutterWorldOptions options;
+  options.seed = 3;
+  options.mode = ClutterMode::kThinPole;
+  const SynthWorld world = BuildClutterWorld(options);
+  EXPECT_EQ(world.layout, "thin-pole");
+  ASSERT_EQ(world.objects.size(), 1u);
+  EXPECT_EQ(world.objects[0].class_name, "pole");
+  ExpectTightBox(world, 1, world.objects[0].true_box);
+  const Eigen::Vector3d size = world.objects[0].true_box.dimensions;
+  EXPECT_NEAR(size.y(), 1.0, 1e-4);
+  EXPECT_LE(size.x(), 0.0151);  // a 16-gon of 1.5 cm diameter
+  EXPECT_GE(size.x(), 0.0147);
+  EXPECT_NEAR(world.objects[0].true_box.center.y(), 0.5, 1e-4);  // standing on the floor
+  EXPECT_TRUE(world.distractors.empty());
+  EXPECT_FLOAT_EQ(world.view.radius, 1.5f);
+  EXPECT_EQ(FindClutterMode("thin-pole"), ClutterMode::kThinPole);
+}
+
 TEST(ClutterWorld, EightSeedsShowAllEightCategoriesAndCycleThroughTheModes) {
   std::set<int> classes;
   std::set<std::string> layouts;
@@ -130,7 +149,8 @@ TEST(ClutterWorld, EightSeedsShowAllEightCategoriesAndCycleThroughTheModes) {
     layouts.insert(world.layout);
   }
   EXPECT_EQ(classes.size(), static_cast<size_t>(kNumClutterClasses));
-  EXPECT_EQ(layouts.size(), static_cast<size_t>(ClutterMode::kNumModes));
+  EXPECT_EQ(layouts.size(), static_cast<size_t>(kNumSeededClutterModes));
+  EXPECT_EQ(layouts.count("thin-pole"), 0u);
   EXPECT_EQ(FindClutterMode("shelf"), ClutterMode::kShelf);
   EXPECT_FALSE(FindClutterMode("on the moon").has_value());
 }

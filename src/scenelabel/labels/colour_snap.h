@@ -1,0 +1,29 @@
+// The colour frame's own edges at each object's outline. A mask drawn from the fused mesh is off
+// by a pixel or three where the depth is coarse: a 1.5 cm pole seen from 1.5 m is two 256x192
+// depth pixels wide but 14 colour pixels. Within a band of the outline between an object and the
+// background, each pixel goes to the side that a guided filter of the object's mask puts it on,
+// with the colour frame as the guide (He, Sun and Tang's guided filter, OpenCV ximgproc): the
+// filter's output follows the mask where the colour is flat and the colour's edges where it is
+// not. Pixels between two objects keep their owner; only object and background trade.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "scenelabel/labels/frame_labeler.h"
+
+namespace scenelabel {
+
+struct ColourSnapOptions {
+  int band_px = 3;     // how far from the outline a pixel may change sides (0: off)
+  int radius_px = 12;  // the window the two mean colours are taken over: (2 r + 1)^2 pixels
+  // The two means must be this far apart (RGB distance, colour in 0..1) for a pixel to move.
+  double min_contrast = 0.1;
+
+  void Validate() const;  // throws OptionError naming the field
+};
+
+// Moves the objects' outlines in labels->instance onto the edges of `bgr` (CV_8UC3, the labels'
+// size) and updates each box's visible pixels, visible box and visible fraction to match.
+void SnapToColour(const cv::Mat& bgr, const ColourSnapOptions& options, FrameLabels* labels);
+
+}  // namespace scenelabel
