@@ -11,9 +11,10 @@ SCENELABEL = $(BUILD)/bin/scenelabel
 # the sanitizers by the label and studio kill tests). The Slurm test runs the same run-task the
 # batch tests run under the sanitizers, on a cluster of its own; the killed-runner batch test
 # repeats the pipeline the other batch test runs, and so does the lock and config test for its
-# errors (the config parser itself runs under the sanitizers in batch_test). Everything else runs
-# in both suites.
-SANITIZE_SKIP = ^(IntegrateAccuracyE2E|RealRecon|StudioE2E|SlurmE2E)\.|^KillE2E\.IntegrateKilled|^BatchE2E\.(AKilledRunner|OneBatchAtATime)
+# errors (the config parser itself runs under the sanitizers in batch_test). The thin-part test
+# is an accuracy run at 960x720 (the colour snap it measures runs under the sanitizers in
+# labels_test and in every label e2e test). Everything else runs in both suites.
+SANITIZE_SKIP = ^(IntegrateAccuracyE2E|RealRecon|StudioE2E|SlurmE2E|LabelThinPart)\.|^KillE2E\.IntegrateKilled|^BatchE2E\.(AKilledRunner|OneBatchAtATime)
 
 FUZZ_SECONDS ?= 60
 
