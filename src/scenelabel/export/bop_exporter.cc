@@ -8,8 +8,8 @@
 //   <split>/<scene id>/scene_gt_info.json  bbox_obj, bbox_visib, px_count_all, px_count_visib,
 //                                          visib_fract
 //   <split>/<scene id>/rgb/<im>.jpg, depth/<im>.png (uint16 mm at the colour size, nearest
-//   depth pixel), mask/<im>_<gt>.png (the object's whole silhouette, the model drawn alone),
-//   mask_visib/<im>_<gt>.png (its visible pixels)
+//   depth pixel), mask/<im>_<gt>.png (the object's whole silhouette: the model drawn alone, with
+//   its visible pixels), mask_visib/<im>_<gt>.png (its visible pixels)
 // obj_id numbers the objects of the whole dataset from 1 (scene by scene, box by box): each
 // object has its own model. The box frame is the model frame.
 #include <tbb/enumerable_thread_specific.h>
@@ -183,8 +183,17 @@ class BopExporter : public Exporter {
                                             {"instance", inst.value - 1}};
   }
 
-  // The object's whole silhouette in the frame: its model drawn alone (CV_8UC1, 1 inside).
+  // The object's whole silhouette in the frame: its model drawn alone, joined with its visible
+  // pixels (CV_8UC1, 1 inside). The label's colour snap may put the visible outline a pixel or
+  // three outside the model's, and mask_visib must lie within mask.
   cv::Mat WholeMask(const ExportScene& scene, const ExportObject& o) const {
+    cv::Mat mask = ModelMask(scene, o);
+    if (o.mask.size() == mask.size()) mask |= o.mask;
+    return mask;
+  }
+
+  // The model drawn alone (CV_8UC1, 1 inside).
+  cv::Mat ModelMask(const ExportScene& scene, const ExportObject& o) const {
     const PinholeCamera& camera = scene.intrinsics.color;
     cv::Mat mask = cv::Mat::zeros(camera.height, camera.width, CV_8UC1);
     const auto model = models_.find(o.instance);

@@ -41,7 +41,15 @@ void RecountVisible(const cv::Mat& instance, const cv::Rect& window, uint16_t id
   }
   box->visible_pixels = count;
   box->visible_box = count > 0 ? PixelBox{x0, y0, x1 + 1, y1 + 1} : PixelBox{};
+  // The amodal mask holds the visible one: a snap that widened the object widens it too.
   box->amodal_pixels = std::max(box->amodal_pixels, count);
+  if (count > 0) {
+    const PixelBox& v = box->visible_box;
+    PixelBox& a = box->amodal_box;
+    a = a.Empty() ? v
+                  : PixelBox{std::min(a.x_min, v.x_min), std::min(a.y_min, v.y_min),
+                             std::max(a.x_max, v.x_max), std::max(a.y_max, v.y_max)};
+  }
   box->visible_fraction = box->amodal_pixels > 0 ? double(count) / double(box->amodal_pixels) : 0.0;
 }
 

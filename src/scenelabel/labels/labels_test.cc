@@ -446,6 +446,7 @@ struct SnapScene {
     box.visible_pixels = 15 * 50;
     box.amodal_pixels = box.visible_pixels;
     box.visible_box = {27, 5, 42, 55};
+    box.amodal_box = box.visible_box;
     box.visible_fraction = 1.0;
     labels.boxes.push_back(box);
   }
@@ -471,6 +472,9 @@ TEST(ColourSnap, MovesAnOutlineOntoTheColourEdgeWithinTheBand) {
   EXPECT_NEAR(b.visible_box.x_max, 44, 1);
   EXPECT_GE(b.amodal_pixels, b.visible_pixels);
   EXPECT_LE(b.visible_fraction, 1.0);
+  // The amodal box (here the drawn mask's, 27..42) grew to hold the visible one.
+  EXPECT_LE(b.amodal_box.x_min, b.visible_box.x_min);
+  EXPECT_GE(b.amodal_box.x_max, b.visible_box.x_max);
 }
 
 TEST(ColourSnap, OffChangesNothingAndNeighboursKeepTheirPixels) {
