@@ -17,7 +17,7 @@ void ColourSnapOptions::Validate() const {
 namespace {
 
 // The part of the image an object's outline can move in: its visible box grown by the band and
-// the filter's window.
+// the means' window.
 cv::Rect SnapWindow(const PixelBox& box, int grow, const cv::Size& size) {
   const cv::Rect r(box.x_min - grow, box.y_min - grow, box.x_max - box.x_min + 2 * grow,
                    box.y_max - box.y_min + 2 * grow);
