@@ -316,6 +316,15 @@ TEST(LabelOptions, DefaultsPassAndNestedFieldsAreNamed) {
   o = LabelOptions();
   o.support_surfaces.min_outside_fraction = -1;
   EXPECT_EQ(rejected(o), "support_surfaces.min_outside_fraction");
+  o = LabelOptions();
+  o.fine.thin_behind_voxels = 0.5;
+  EXPECT_EQ(rejected(o), "fine.thin_behind_voxels");
+  o = LabelOptions();
+  o.fine.unowned_margin_m = -0.01;
+  EXPECT_EQ(rejected(o), "fine.unowned_margin_m");
+  o = LabelOptions();
+  o.colour_snap.radius_px = 0;
+  EXPECT_EQ(rejected(o), "colour_snap.radius_px");
 }
 
 // Two blocks touching on a floor, as one welded surface (a fused mesh is one): A 40 x 30 x 40 cm,

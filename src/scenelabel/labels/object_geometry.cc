@@ -56,9 +56,10 @@ void RefineOptions::Validate() const {
     throw OptionError("truncation_voxels", "voxels in 1.5..20");
   for (const auto& [name, v] : {std::pair{"behind_voxels", behind_voxels},
                                 std::pair{"thin_behind_voxels", thin_behind_voxels}})
-    if (!(v == 0 || (v >= 1 && v <= truncation_voxels)))
-      throw OptionError(name, "0 (the truncation) or voxels in [1, the truncation]");
+    if (!ValidBehindVoxels(v, truncation_voxels)) throw OptionError(name, kBehindVoxelsRange);
   if (!(margin_m >= 0 && margin_m <= 1)) throw OptionError("margin_m", "metres in 0..1");
+  if (!(unowned_margin_m >= 0 && unowned_margin_m <= 0.1))
+    throw OptionError("unowned_margin_m", "metres in 0..0.1");
   if (!(min_weight >= 1)) throw OptionError("min_weight", "a number >= 1");
   if (!(max_cells >= 1e3 && max_cells <= 1e9))
     throw OptionError("max_cells", "a number of voxel faces in 1e3..1e9");

@@ -17,13 +17,17 @@
 
 namespace scenelabel {
 
+bool ValidBehindVoxels(double behind, double truncation_voxels) {
+  return behind == 0 || (behind >= 1 && behind <= truncation_voxels);
+}
+
 void TsdfOptions::Validate() const {
   if (!(voxel_size >= 0.001 && voxel_size <= 0.2))
     throw OptionError("voxel_size", "metres in 0.001..0.2");
   if (!(truncation_voxels >= 1.5 && truncation_voxels <= 20))
     throw OptionError("truncation_voxels", "voxels in 1.5..20");
-  if (!(behind_voxels == 0 || (behind_voxels >= 1 && behind_voxels <= truncation_voxels)))
-    throw OptionError("behind_voxels", "0 (the truncation) or voxels in [1, the truncation]");
+  if (!ValidBehindVoxels(behind_voxels, truncation_voxels))
+    throw OptionError("behind_voxels", kBehindVoxelsRange);
   if (!(min_depth >= 0)) throw OptionError("min_depth", "metres >= 0");
   if (!(max_depth > min_depth && max_depth <= 20))
     throw OptionError("max_depth", "metres in (min_depth, 20]");

@@ -35,6 +35,11 @@ struct TsdfOptions {
   void Validate() const;  // throws OptionError naming the field
 };
 
+// Whether `behind` is a valid TsdfOptions::behind_voxels for the truncation (both in voxels): 0,
+// or within [1, truncation_voxels].
+bool ValidBehindVoxels(double behind, double truncation_voxels);
+constexpr const char* kBehindVoxelsRange = "0 (the truncation) or voxels in [1, the truncation]";
+
 class TsdfVolume {
  public:
   static constexpr int kBlockSize = 8;  // voxels per block edge
