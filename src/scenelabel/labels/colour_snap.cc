@@ -132,8 +132,8 @@ void SnapBox(const cv::Mat& bgr, const ColourSnapOptions& options, cv::Mat* inst
     const uint8_t* other = near_others.ptr<uint8_t>(r);
     const cv::Vec3b* px = colour.ptr<cv::Vec3b>(r);
     for (int c = 0; c < window.width; ++c) {
-      if (!o[c] || in[c] || other[c]) continue;  // not in the band, or beside another object
-      if (l[c] != id && l[c] != 0) continue;
+      // Not in the band, or on or beside another object (near_others holds their pixels too).
+      if (!o[c] || in[c] || other[c]) continue;
       const bool drawn = l[c] == id;
       const bool object = ObjectByColour(means, r, c, px[c], drawn, min_contrast);
       if (object != drawn) l[c] = object ? id : 0;
