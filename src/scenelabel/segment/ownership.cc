@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <queue>
 
 #include "scenelabel/util/error.h"
@@ -46,6 +47,98 @@ BoxMembership FindMembership(const SurfaceGraph& g, const std::vector<OrientedBo
     }
   });
   return m;
+}
+
+// The box axis nearest the world's up (+y): the one a yaw turns about.
+int UpAxis(const OrientedBox& box) {
+  int up = 0;
+  box.rotation.toRotationMatrix().row(1).cwiseAbs().maxCoeff(&up);
+  return up;
+}
+
+bool HasBox(const std::vector<int>& boxes, int k) {
+  return std::find(boxes.begin(), boxes.end(), k) != boxes.end();
+}
+
+// The height (above the box's bottom) with the most candidate area within `inlier` of it, from
+// the candidates' areas in 1 mm bins.
+double BusiestHeight(const std::map<int, double>& bins, double inlier) {
+  const int w = static_cast<int>(std::lround(inlier / 0.001));
+  double best_area = -1, best = 0;
+  for (const auto& [b, unused] : bins) {
+    double area = 0;
+    for (auto it = bins.lower_bound(b - w); it != bins.end() && it->first <= b + w; ++it)
+      area += it->second;
+    if (area > best_area) {
+      best_area = area;
+      best = (b + 0.5) * 0.001;
+    }
+  }
+  return best;
+}
+
+// The triangles of what box k's object stands on (OwnershipOptions::base_*): facing up at the
+// box's bottom, at one height, mostly outside the box. Empty when there is no such surface.
+std::vector<int> BaseTriangles(const SurfaceGraph& g, const std::vector<int32_t>& support,
+                               const BoxMembership& m, const OrientedBox& box, int k,
+                               const OwnershipOptions& o) {
+  const int a = UpAxis(box);
+  Eigen::Vector3f up = box.rotation.toRotationMatrix().col(a).cast<float>();
+  if (up.y() < 0) up = -up;
+  const Eigen::Vector3f bottom =
+      box.center.cast<float>() - up * static_cast<float>(box.dimensions[a] / 2);
+  const double band = std::min(o.base_band_fraction * box.dimensions[a], o.base_band_max_m);
+  const float min_cos = static_cast<float>(std::cos(o.base_normal_deg * M_PI / 180.0));
+  std::vector<int> candidates;
+  std::vector<float> heights;
+  std::map<int, double> bins;
+  for (int t = 0; t < g.size(); ++t) {
+    if (support[t] >= 0 || g.normal[t].dot(up) < min_cos || !HasBox(m.in_reach[t], k)) continue;
+    const float h = (g.centroid[t] - bottom).dot(up);
+    if (std::abs(h) > band) continue;
+    candidates.push_back(t);
+    heights.push_back(h);
+    bins[static_cast<int>(std::floor(h / 0.001f))] += g.area[t];
+  }
+  if (candidates.empty()) return {};
+  const double level = BusiestHeight(bins, o.base_inlier_m);
+  std::vector<int> base;
+  double area = 0, outside = 0;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    if (std::abs(heights[i] - level) > o.base_inlier_m) continue;
+    const int t = candidates[i];
+    base.push_back(t);
+    area += g.area[t];
+    if (!box.Contains(g.centroid[t].cast<double>())) outside += g.area[t];
+  }
+  if (area < o.base_min_area_m2 || outside < o.base_outside_fraction * area) return {};
+  return base;
+}
+
+// Takes each box off the surface its object stands on: neither its reach nor its box holds it.
+void ExcludeBases(const SurfaceGraph& g, const std::vector<int32_t>& support,
+                  const std::vector<OrientedBox>& boxes, const OwnershipOptions& o,
+                  BoxMembership* m) {
+  if (o.base_outside_fraction <= 0) return;
+  std::vector<std::vector<int>> bases(boxes.size());
+  tbb::parallel_for(size_t{0}, boxes.size(), [&](size_t k) {
+    bases[k] = BaseTriangles(g, support, *m, boxes[k], static_cast<int>(k), o);
+  });
+  for (size_t k = 0; k < boxes.size(); ++k) {
+    for (const int t : bases[k]) {
+      std::vector<int>& reach = m->in_reach[t];
+      reach.erase(std::remove(reach.begin(), reach.end(), static_cast<int>(k)), reach.end());
+      const Eigen::Vector3d c = g.centroid[t].cast<double>();
+      m->box_count[t] = 0;
+      m->smallest_box[t] = -1;
+      for (const int j : reach) {
+        if (!boxes[j].Contains(c)) continue;
+        ++m->box_count[t];
+        const int s = m->smallest_box[t];
+        if (s < 0 || boxes[j].Volume() < boxes[s].Volume()) m->smallest_box[t] = j;
+      }
+    }
+  }
 }
 
 // Inside one box and within no other box's reach: surely that box's, unless it is support.
@@ -119,7 +212,7 @@ class OwnerFlood {
   bool MayOwn(int t, int label) const {
     if (label == kBackground) return true;
     const std::vector<int>& r = m_.in_reach[t];
-    return std::find(r.begin(), r.end(), label) != r.end();
+    return HasBox(r, label);
   }
 
   float StepCost(int a, int b) const {
@@ -160,13 +253,21 @@ void OwnershipOptions::Validate() const {
     throw OptionError("reach_yaw_deg", "degrees in 0..45");
   if (!(nested_fraction >= 0 && nested_fraction <= 1))
     throw OptionError("nested_fraction", "a fraction in 0..1");
+  for (const auto& [name, f] : {std::pair{"base_outside_fraction", base_outside_fraction},
+                                std::pair{"base_band_fraction", base_band_fraction}})
+    if (!(f >= 0 && f <= 1)) throw OptionError(name, "a fraction in 0..1");
+  if (!(base_band_max_m >= 0 && base_band_max_m <= 0.2))
+    throw OptionError("base_band_max_m", "metres in 0..0.2");
+  if (!(base_normal_deg >= 0 && base_normal_deg <= 60))
+    throw OptionError("base_normal_deg", "degrees in 0..60");
+  if (!(base_inlier_m > 0 && base_inlier_m <= 0.05))
+    throw OptionError("base_inlier_m", "metres in (0, 0.05]");
+  if (!(base_min_area_m2 >= 0 && base_min_area_m2 <= 10))
+    throw OptionError("base_min_area_m2", "square metres in 0..10");
 }
 
 OrientedBox BoxReach(const OrientedBox& box, const OwnershipOptions& options) {
-  // The box axis nearest the world's up (+y) is the one a yaw turns about.
-  const Eigen::Matrix3d r = box.rotation.toRotationMatrix();
-  int up = 0;
-  r.row(1).cwiseAbs().maxCoeff(&up);
+  const int up = UpAxis(box);
   const double sin_yaw = std::sin(options.reach_yaw_deg * M_PI / 180.0);
   OrientedBox reach = box;
   for (int a = 0; a < 3; ++a) {
@@ -182,7 +283,8 @@ std::vector<int32_t> OwnSurfaces(const SurfaceGraph& graph, const std::vector<in
                                  const OwnershipOptions& options) {
   options.Validate();
   SL_CHECK(static_cast<int>(support.size()) == graph.size());
-  const BoxMembership membership = FindMembership(graph, boxes, options);
+  BoxMembership membership = FindMembership(graph, boxes, options);
+  ExcludeBases(graph, support, boxes, options, &membership);
   const std::vector<char> nested = NestedBoxes(graph, support, membership, boxes.size(), options);
   OwnerFlood flood(graph, support, membership, options);
   for (int t = 0; t < graph.size(); ++t) {

@@ -5,14 +5,15 @@
 // surface) seed that box; support surfaces and whatever lies beyond every box's reach seed the
 // background, which spreads onto other surfaces within a box's reach only at a higher cost.
 // Where boxes or their reaches overlap, nothing is seeded: the owners spread in from outside, and
-// the creases between objects decide. A box whose surface lies mostly in such overlaps (an object
-// inside another's box) seeds all of it where it is the smallest box. From the
-// seeds, owners spread over the surface graph (Dijkstra, all at once), where a step costs its
-// length, more where the surface folds inwards (the valley where an object meets its neighbour
-// or the floor) and where the colour changes. A triangle belongs to whoever reaches it cheapest.
-// So a surface in the overlap of two boxes goes to the object it continues smoothly from, a box
-// drawn a little small still gets its object's top, and each object's region is connected to its
-// seeds.
+// the creases between objects decide. A box never owns the surface its object stands on (the top
+// of an annotated object beneath it, which continues beyond the box). A box whose surface lies
+// mostly in such overlaps (an object inside another's box) seeds all of it where it is the smallest
+// box. From the seeds, owners spread over the surface graph (Dijkstra, all at once), where a step
+// costs its length, more where the surface folds inwards (the valley where an object meets its
+// neighbour or the floor) and where the colour changes. A triangle belongs to whoever reaches it
+// cheapest. So a surface in the overlap of two boxes goes to the object it continues smoothly from,
+// a box drawn a little small still gets its object's top, and each object's region is connected to
+// its seeds.
 #pragma once
 
 #include <cstdint>
@@ -40,6 +41,17 @@ struct OwnershipOptions {
   double nested_fraction = 0.25;
   // The background's steps onto surfaces that are not support cost this many times more.
   double background_factor = 3.0;
+  // What a box's object stands on is not its own: a surface facing up (within base_normal_deg)
+  // at the box's bottom (within base_band_fraction of the box's height, at most base_band_max_m,
+  // and base_inlier_m of one height), of at least base_min_area_m2, that lies mostly outside the
+  // box (base_outside_fraction of its area) is never that box's: the top of the object beneath,
+  // a board the scene's support missed. 0 turns this off.
+  double base_outside_fraction = 0.5;
+  double base_band_fraction = 0.25;
+  double base_band_max_m = 0.02;
+  double base_normal_deg = 20.0;
+  double base_inlier_m = 0.006;
+  double base_min_area_m2 = 0.002;
 
   void Validate() const;  // throws OptionError naming the field
 };

@@ -196,6 +196,54 @@ TEST(OwnSurfaces, AnObjectInsideAnothersBoxGoesToTheSmallerBox) {
   EXPECT_GT(Score(mesh, g, owner).blocks, 0.95);
 }
 
+// A block (38 x 15 cm, 10 cm tall, brown) with a shoe-sized one (24 x 9 cm, 10 cm more, red)
+// standing on it; the upper block's walls rise from the lower one's top in a 3 cm fillet, as the
+// fused mesh rounds the valley where they meet.
+const Block kLower{-0.19f, 0.19f, -0.075f, 0.075f, 0.10f};
+const Block kUpper{-0.12f, 0.12f, -0.045f, 0.045f, 0.20f};
+
+float StackedHeight(float x, float z) {
+  if (!kLower.Holds(x, z)) return 0.0f;
+  if (!kUpper.Holds(x, z)) return kLower.height;
+  const float inside = std::min({x - kUpper.x0, kUpper.x1 - x, z - kUpper.z0, kUpper.z1 - z});
+  const float u = std::min(1.0f, inside / 0.03f);
+  return kLower.height + (kUpper.height - kLower.height) * u * u;
+}
+
+// The share (by area) of the lower block's visible top that box 0 (the lower block's) owns.
+double LowerTopOwned(const OwnershipOptions& options) {
+  const Mesh mesh = HeightField(
+      StackedHeight,
+      [](float x, float z) {
+        return kUpper.Holds(x, z) ? Eigen::Vector3f(0.7f, 0.1f, 0.1f)
+                                  : Eigen::Vector3f(0.45f, 0.3f, 0.15f);
+      },
+      -0.6f, 0.6f, -0.6f, 0.6f, 0.005f);
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  // Boxes as drawn: the lower one ends 4 mm below its top, the upper one starts 4 mm above it
+  // and is 1 cm short of the upper block's length.
+  const std::vector<OrientedBox> boxes = {AxisBox({-0.195, -0.01, -0.08}, {0.195, 0.096, 0.08}),
+                                          AxisBox({-0.115, 0.104, -0.046}, {0.115, 0.21, 0.046})};
+  const SupportSurfaces support = FindSupportSurfaces(g, Reach(boxes));
+  const std::vector<int32_t> owner = OwnSurfaces(g, support.surface, boxes, options);
+  double top = 0, owned = 0;
+  for (int t = 0; t < g.size(); ++t) {
+    const Eigen::Vector3f& c = g.centroid[t];
+    if (std::abs(c.y() - kLower.height) > 0.002f || kUpper.Holds(c.x(), c.z())) continue;
+    top += g.area[t];
+    owned += owner[t] == 0 ? g.area[t] : 0.0;
+  }
+  return owned / top;
+}
+
+TEST(OwnSurfaces, WhatAnObjectStandsOnStaysTheObjectBeneaths) {
+  EXPECT_GT(LowerTopOwned(OwnershipOptions()), 0.97);
+  // Without the rule the upper box takes much of the top around it.
+  OwnershipOptions off;
+  off.base_outside_fraction = 0;
+  EXPECT_LT(LowerTopOwned(off), 0.9);
+}
+
 TEST(OwnershipOptions, BadFieldsAreNamed) {
   OwnershipOptions o;
   o.reach_max_m = 0.001;
@@ -205,6 +253,9 @@ TEST(OwnershipOptions, BadFieldsAreNamed) {
   } catch (const OptionError& e) {
     EXPECT_NE(std::string(e.what()).find("reach_max_m"), std::string::npos);
   }
+  o = OwnershipOptions();
+  o.base_inlier_m = 0;
+  EXPECT_THROW(o.Validate(), OptionError);
   SupportSurfaceOptions s;
   s.loose_inlier_m = 0.001;
   EXPECT_THROW(s.Validate(), OptionError);
