@@ -19,6 +19,10 @@ struct BoxMembership {
   std::vector<std::vector<int>> in_reach;  // per triangle, box indices
   std::vector<int> box_count;              // how many boxes hold it
   std::vector<int> smallest_box;           // the smallest box holding it, -1 when none
+  // Inside one box and within no other box's reach, as the boxes are drawn (ExcludeBases leaves
+  // it as it is: the top an object stands on does not become the seeds of the object beneath,
+  // right at the first one's foot).
+  std::vector<char> exclusive;
 };
 
 BoxMembership FindMembership(const SurfaceGraph& g, const std::vector<OrientedBox>& boxes,
@@ -46,6 +50,8 @@ BoxMembership FindMembership(const SurfaceGraph& g, const std::vector<OrientedBo
       }
     }
   });
+  m.exclusive.assign(n, 0);
+  for (int t = 0; t < n; ++t) m.exclusive[t] = m.box_count[t] == 1 && m.in_reach[t].size() == 1;
   return m;
 }
 
@@ -141,10 +147,9 @@ void ExcludeBases(const SurfaceGraph& g, const std::vector<int32_t>& support,
   }
 }
 
-// Inside one box and within no other box's reach: surely that box's, unless it is support.
-bool Exclusive(const BoxMembership& m, int t) {
-  return m.box_count[t] == 1 && m.in_reach[t].size() == 1;
-}
+// Inside one box and within no other box's reach: surely that box's (smallest_box), unless it is
+// support or the box's base.
+bool Exclusive(const BoxMembership& m, int t) { return m.exclusive[t] != 0; }
 
 // Boxes whose surface lies mostly where other boxes reach too (an object inside another's box):
 // they seed everything inside them where they are the smallest box.
