@@ -5,9 +5,10 @@
 #
 #   bench/label_accuracy.sh [scenelabel] [dev|test|all]
 #
-# Seeds: dev 1000-1007 (tune on these), test 2000-2007 (report only; never tuned on). Eight
-# consecutive seeds go through all seven layouts (touching, side-by-side, stacked, table, shelf,
-# container, wall). Per seed, four runs on one capture:
+# Seeds: dev 1000-1007 and 1010 (tune on these; 1010, a second stacked scene, was added to
+# find the cause of a test seed's stacked-scene loss), test 2000-2007 (report only; never
+# tuned on). Eight consecutive seeds go through all seven layouts (touching, side-by-side,
+# stacked, table, shelf, container, wall). Per seed, four runs on one capture:
 #   ours, refined poses   integrate (default), label (default)
 #   paper, refined poses  stray_baseline --depth-resolution on those poses (Open3D ScalableTSDF,
 #                         1 cm voxels, 4 cm truncation, high-confidence depth at 256x192),
@@ -27,7 +28,7 @@ FRAMES=${BENCH_CLUTTER_FRAMES:-200}
 EVERY=${BENCH_CLUTTER_EVERY:-2}
 mkdir -p "$OUT"
 OUT=$(realpath "$OUT")
-DEV="1000 1001 1002 1003 1004 1005 1006 1007"
+DEV="1000 1001 1002 1003 1004 1005 1006 1007 1010"
 TEST="2000 2001 2002 2003 2004 2005 2006 2007"
 
 run_seed() {  # seed -> $OUT/s<seed>/{ours-refined,paper-refined,ours-true,paper-true}.json

@@ -63,7 +63,8 @@ void AddRefineOptions(CLI::App* cmd, RefineOptions* fine, bool* no_refine) {
       ->capture_default_str();
 }
 
-// The per-frame steps' options: the colour snap (labels/colour_snap.h), the pose fitness a frame
+// The per-frame steps' options: the colour snap (labels/colour_snap.h), the specks
+// (labels/mask_islands.h), the pose fitness a frame
 // needs, the depth check.
 void AddFrameOptions(CLI::App* cmd, LabelOptions* o) {
   cmd->add_option("--colour-snap", o->colour_snap.band_px,
@@ -76,6 +77,14 @@ void AddFrameOptions(CLI::App* cmd, LabelOptions* o) {
   cmd->add_option("--colour-snap-contrast", o->colour_snap.min_contrast,
                   "The colour snap moves a pixel only where the object's and the background's "
                   "mean colours differ by this much (RGB distance, colour in 0..1)")
+      ->capture_default_str();
+  cmd->add_option("--speck-pixels", o->specks.min_pixels,
+                  "A piece of an object's mask apart from the rest and smaller than this many "
+                  "pixels (and than --speck-fraction of the object) goes to what surrounds it (0 = "
+                  "keep every piece)")
+      ->capture_default_str();
+  cmd->add_option("--speck-fraction", o->specks.min_fraction,
+                  "The same bar as a share of the object's visible pixels (the larger bar counts)")
       ->capture_default_str();
   cmd->add_option("--min-fitness", o->min_fitness,
                   "Drop frames whose pose fitness in integrate_report.json is below this")
@@ -137,6 +146,8 @@ void AddLabelCommand(CLI::App& app) {
                               {"colour_snap.band_px", "--colour-snap"},
                               {"colour_snap.radius_px", "--colour-snap-radius"},
                               {"colour_snap.min_contrast", "--colour-snap-contrast"},
+                              {"specks.min_pixels", "--speck-pixels"},
+                              {"specks.min_fraction", "--speck-fraction"},
                               {"reach.reach_min_m", "--reach"},
                               {"reach.reach_fraction", "--reach-fraction"},
                               {"reach.reach_max_m", "--reach-max"},

@@ -24,35 +24,6 @@ cv::Rect SnapWindow(const PixelBox& box, int grow, const cv::Size& size) {
   return r & cv::Rect(0, 0, size.width, size.height);
 }
 
-// Re-counts a box's visible pixels and bounds after its mask moved (all inside `window`).
-void RecountVisible(const cv::Mat& instance, const cv::Rect& window, uint16_t id, BoxLabel* box) {
-  long long count = 0;
-  int x0 = instance.cols, y0 = instance.rows, x1 = -1, y1 = -1;
-  for (int r = window.y; r < window.y + window.height; ++r) {
-    const uint16_t* p = instance.ptr<uint16_t>(r);
-    for (int c = window.x; c < window.x + window.width; ++c) {
-      if (p[c] != id) continue;
-      ++count;
-      x0 = std::min(x0, c);
-      x1 = std::max(x1, c);
-      y0 = std::min(y0, r);
-      y1 = std::max(y1, r);
-    }
-  }
-  box->visible_pixels = count;
-  box->visible_box = count > 0 ? PixelBox{x0, y0, x1 + 1, y1 + 1} : PixelBox{};
-  // The amodal mask holds the visible one: a snap that widened the object widens it too.
-  box->amodal_pixels = std::max(box->amodal_pixels, count);
-  if (count > 0) {
-    const PixelBox& v = box->visible_box;
-    PixelBox& a = box->amodal_box;
-    a = a.Empty() ? v
-                  : PixelBox{std::min(a.x_min, v.x_min), std::min(a.y_min, v.y_min),
-                             std::max(a.x_max, v.x_max), std::max(a.y_max, v.y_max)};
-  }
-  box->visible_fraction = box->amodal_pixels > 0 ? double(count) / double(box->amodal_pixels) : 0.0;
-}
-
 // The mean colours of an object's pixels and of the background's around each pixel of a window,
 // within about radius pixels. Means change slowly, so they are taken on cells of kCell x kCell
 // pixels (area averages, then a box filter over the cells) and looked up by cell: the cost is a

@@ -1,10 +1,10 @@
 // The colour frame's own edges at each object's outline. A mask drawn from the fused mesh is off
 // by a pixel or three where the depth is coarse: a 1.5 cm pole seen from 1.5 m is two 256x192
 // depth pixels wide but 14 colour pixels. Within a band of the outline between an object and the
-// background, each pixel goes to the side that a guided filter of the object's mask puts it on,
-// with the colour frame as the guide (He, Sun and Tang's guided filter, OpenCV ximgproc): the
-// filter's output follows the mask where the colour is flat and the colour's edges where it is
-// not. Pixels between two objects keep their owner; only object and background trade.
+// background, each pixel goes to the side whose mean colour around it (the object's drawn pixels
+// within the window, and the background's) is nearer its own colour, where the two means differ
+// enough; elsewhere, and where the window holds one side only, it stays as drawn. Pixels between
+// two objects keep their owner; only object and background trade.
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <vector>
@@ -63,6 +64,10 @@ struct FrameLabels {
   std::vector<KeypointLabel> keypoints;
   std::vector<RectangleLabel> rectangles;  // those with all corners in front of the camera
 };
+
+// Re-counts box's visible pixels, visible box and visible fraction from `instance` (value id)
+// after a step moved its mask, all inside `window`; the amodal mask grows to hold the visible one.
+void RecountVisible(const cv::Mat& instance, const cv::Rect& window, uint16_t id, BoxLabel* box);
 
 // The scene mesh with an owner per triangle: a box index, or -1 for background.
 struct LabelMesh {

@@ -220,8 +220,9 @@ void LabelFrames(const LabelInputs& in, const FrameChoice& choice, const FrameLa
                  const SceneFrames* frames, const LabelOptions& options, const LabelsLayout& out,
                  LabelResult* result) {
   Progress progress("label", static_cast<long long>(choice.to_label.size()));
-  std::atomic<long long> objects{0}, label_ns{0}, colour_ns{0}, write_ns{0};
+  std::atomic<long long> objects{0}, label_ns{0}, colour_ns{0}, write_ns{0}, specks{0};
   const bool snap = options.colour_snap.band_px > 0 && frames && frames->has_color();
+  const bool drop_specks = !options.paper_rule && options.specks.min_pixels > 0;
   auto nanoseconds = [](Clock::duration d) {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(d).count();
   };
@@ -238,11 +239,13 @@ void LabelFrames(const LabelInputs& in, const FrameChoice& choice, const FrameLa
     FrameLabels labels = labeler.Label(in.intrinsics.color, in.poses[i], check.get());
     const auto t_rendered = Clock::now();
     if (snap) SnapToColour(frames->LoadColor(i, 1), options.colour_snap, &labels);
+    const auto t_snapped = Clock::now();
+    if (drop_specks) specks += DropSpecks(options.specks, &labels);
     const auto t1 = Clock::now();
     WriteFrameLabelFiles(out, FrameStem(in.records[i].frame), labels, in.annotations);
     KillPoint("label.frame-written");
-    label_ns += nanoseconds(t_rendered - t0);
-    colour_ns += nanoseconds(t1 - t_rendered);
+    label_ns += nanoseconds(t_rendered - t0) + nanoseconds(t1 - t_snapped);
+    colour_ns += nanoseconds(t_snapped - t_rendered);
     write_ns += nanoseconds(Clock::now() - t1);
     objects += static_cast<long long>(labels.boxes.size());
     progress.Advance();
@@ -253,6 +256,7 @@ void LabelFrames(const LabelInputs& in, const FrameChoice& choice, const FrameLa
   result->seconds_write_frames = 1e-9 * static_cast<double>(write_ns);
   result->seconds_colour_frames = 1e-9 * static_cast<double>(colour_ns);
   result->colour_snapped = snap;
+  result->speck_pixels = specks;
 }
 
 nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const FrameChoice& choice,
@@ -288,6 +292,10 @@ nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const F
         {"radius_px", options.colour_snap.radius_px},
         {"min_contrast", options.colour_snap.min_contrast},
         {"applied", result.colour_snapped}}},
+      {"specks",
+       {{"min_pixels", options.paper_rule ? 0 : options.specks.min_pixels},
+        {"min_fraction", options.specks.min_fraction},
+        {"pixels_changed", result.speck_pixels}}},
       {"min_fitness", options.min_fitness},
       {"annotations", PathInScene(in.annotations_path, scene)},
       {"metadata", PathInScene(in.metadata_path, scene)},
@@ -317,6 +325,7 @@ void LabelOptions::Validate() const {
   ValidateNested("reach", [this] { reach.Validate(); });
   ValidateNested("fine", [this] { fine.Validate(); });
   ValidateNested("colour_snap", [this] { colour_snap.Validate(); });
+  ValidateNested("specks", [this] { specks.Validate(); });
 }
 
 LabelResult LabelScene(const fs::path& scene, const LabelOptions& options) {

@@ -13,6 +13,7 @@
 
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/labels/colour_snap.h"
+#include "scenelabel/labels/mask_islands.h"
 #include "scenelabel/labels/object_geometry.h"
 
 namespace scenelabel {
@@ -40,6 +41,8 @@ struct LabelOptions {
   // Each frame's object outlines moved onto its colour edges (colour_snap.h; reads and decodes
   // every labelled colour frame; depth-only scenes are left as drawn). band_px 0 turns it off.
   ColourSnapOptions colour_snap;
+  // Then each object's specks go to what surrounds them (mask_islands.h; not with paper_rule).
+  IslandOptions specks;
   // Frames whose per-frame fitness in integrate_report.json is below this are dropped.
   double min_fitness = 0.5;
   // Labelled pixels where the frame's own depth is nearer than the rendered surface by more than
@@ -63,6 +66,7 @@ struct LabelResult {
   double seconds_label_frames = 0.0;   // rendering and deriving the labels
   double seconds_colour_frames = 0.0;  // reading the colour frames and snapping to them
   bool colour_snapped = false;         // the outlines were snapped (a colour scene, band > 0)
+  long long speck_pixels = 0;          // pixels that changed label as specks (mask_islands.h)
   double seconds_write_frames = 0.0;   // encoding PNGs and writing the files
 };
 

@@ -11,6 +11,7 @@
 #include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/labels/label_files.h"
 #include "scenelabel/labels/label_scene.h"
+#include "scenelabel/labels/mask_islands.h"
 #include "scenelabel/labels/object_geometry.h"
 #include "scenelabel/util/error.h"
 #include "scenelabel/util/fs.h"
@@ -325,6 +326,9 @@ TEST(LabelOptions, DefaultsPassAndNestedFieldsAreNamed) {
   o = LabelOptions();
   o.colour_snap.radius_px = 0;
   EXPECT_EQ(rejected(o), "colour_snap.radius_px");
+  o = LabelOptions();
+  o.specks.min_pixels = -1;
+  EXPECT_EQ(rejected(o), "specks.min_pixels");
 }
 
 // Two blocks touching on a floor, as one welded surface (a fused mesh is one): A 40 x 30 x 40 cm,
@@ -512,6 +516,51 @@ TEST(ColourSnap, OffChangesNothingAndNeighboursKeepTheirPixels) {
   EXPECT_EQ(s.labels.instance.at<uint16_t>(30, 29), 0);  // object 1's too-wide left side went
   on.band_px = -1;
   EXPECT_THROW(on.Validate(), OptionError);
+}
+
+// A box's visible pixels and bounds, as the labeler gives them, from the mask of value id.
+BoxLabel VisibleBox(const cv::Mat& instance, int index) {
+  BoxLabel box;
+  box.instance = index;
+  const cv::Mat mask = instance == index + 1;
+  const cv::Rect r = cv::boundingRect(mask);
+  box.visible_pixels = cv::countNonZero(mask);
+  box.amodal_pixels = box.visible_pixels;
+  box.visible_box = {r.x, r.y, r.x + r.width, r.y + r.height};
+  box.amodal_box = box.visible_box;
+  box.visible_fraction = 1.0;
+  return box;
+}
+
+TEST(DropSpecks, ASpeckGoesToWhatSurroundsItAndTheBoxesFollow) {
+  FrameLabels labels;
+  labels.instance = cv::Mat(100, 120, CV_16UC1, cv::Scalar(0));
+  labels.instance(cv::Rect(10, 10, 40, 40)).setTo(1);  // object 1: 1600 pixels
+  labels.instance(cv::Rect(60, 60, 20, 20)).setTo(1);  // and a second piece of 400: kept
+  labels.instance(cv::Rect(100, 5, 3, 3)).setTo(1);    // a speck on the background
+  labels.instance(cv::Rect(60, 10, 30, 30)).setTo(2);  // object 2
+  labels.instance(cv::Rect(70, 20, 2, 2)).setTo(1);    // a speck of object 1 inside object 2
+  labels.boxes = {VisibleBox(labels.instance, 0), VisibleBox(labels.instance, 1)};
+  ASSERT_EQ(labels.boxes[0].visible_box.x_max, 103);  // the speck stretched the box
+  EXPECT_EQ(DropSpecks(IslandOptions(), &labels), 9 + 4);
+  EXPECT_EQ(labels.instance.at<uint16_t>(6, 101), 0);
+  EXPECT_EQ(labels.instance.at<uint16_t>(21, 71), 2);
+  const BoxLabel& one = labels.boxes[0];
+  EXPECT_EQ(one.visible_pixels, 1600 + 400);
+  EXPECT_EQ(one.visible_box.x_min, 10);
+  EXPECT_EQ(one.visible_box.y_min, 10);
+  EXPECT_EQ(one.visible_box.x_max, 80);
+  EXPECT_EQ(one.visible_box.y_max, 80);
+  EXPECT_EQ(labels.boxes[1].visible_pixels, 900);
+  // Off: every piece stays.
+  labels.instance(cv::Rect(100, 5, 3, 3)).setTo(1);
+  labels.boxes[0] = VisibleBox(labels.instance, 0);
+  IslandOptions off;
+  off.min_pixels = 0;
+  EXPECT_EQ(DropSpecks(off, &labels), 0);
+  EXPECT_EQ(labels.instance.at<uint16_t>(6, 101), 1);
+  off.min_fraction = 2;
+  EXPECT_THROW(off.Validate(), OptionError);
 }
 
 }  // namespace
