@@ -80,11 +80,11 @@ void AddFrameOptions(CLI::App* cmd, LabelOptions* o) {
       ->capture_default_str();
   cmd->add_option("--speck-pixels", o->specks.min_pixels,
                   "A piece of an object's mask apart from the rest and smaller than this many "
-                  "pixels (and than --speck-fraction of the object) goes to what surrounds it (0 = "
-                  "keep every piece)")
+                  "pixels goes to what surrounds it (0 = keep every piece)")
       ->capture_default_str();
   cmd->add_option("--speck-fraction", o->specks.min_fraction,
-                  "The same bar as a share of the object's visible pixels (the larger bar counts)")
+                  "A piece smaller than this share of the object's visible pixels is a speck too "
+                  "(0 = --speck-pixels alone)")
       ->capture_default_str();
   cmd->add_option("--min-fitness", o->min_fitness,
                   "Drop frames whose pose fitness in integrate_report.json is below this")

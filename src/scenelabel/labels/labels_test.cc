@@ -552,6 +552,13 @@ TEST(DropSpecks, ASpeckGoesToWhatSurroundsItAndTheBoxesFollow) {
   EXPECT_EQ(one.visible_box.x_max, 80);
   EXPECT_EQ(one.visible_box.y_max, 80);
   EXPECT_EQ(labels.boxes[1].visible_pixels, 900);
+  // A share of the object: the second piece (400 of 2000 pixels) is under a quarter of it.
+  IslandOptions share;
+  share.min_fraction = 0.25;
+  EXPECT_EQ(DropSpecks(share, &labels), 400);
+  EXPECT_EQ(labels.boxes[0].visible_pixels, 1600);
+  EXPECT_EQ(labels.boxes[0].visible_box.x_max, 50);
+  labels.instance(cv::Rect(60, 60, 20, 20)).setTo(1);
   // Off: every piece stays.
   labels.instance(cv::Rect(100, 5, 3, 3)).setTo(1);
   labels.boxes[0] = VisibleBox(labels.instance, 0);
