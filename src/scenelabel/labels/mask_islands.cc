@@ -16,6 +16,11 @@ void IslandOptions::Validate() const {
 
 namespace {
 
+cv::Rect VisibleRect(const BoxLabel& box) {
+  const PixelBox& v = box.visible_box;
+  return {v.x_min, v.y_min, v.x_max - v.x_min, v.y_max - v.y_min};
+}
+
 // The label most common on the ring of pixels around the piece `rect` of `pieces` (value i) holds,
 // other than `id`; 0 (none) when the ring holds nothing else.
 uint16_t SurroundingLabel(const cv::Mat& instance, const cv::Mat& pieces, int i,
@@ -48,9 +53,7 @@ uint16_t SurroundingLabel(const cv::Mat& instance, const cv::Mat& pieces, int i,
 long long DropObjectSpecks(const IslandOptions& options, cv::Mat* instance, BoxLabel* box,
                            std::map<uint16_t, cv::Rect>* grown) {
   const uint16_t id = static_cast<uint16_t>(box->instance + 1);
-  const PixelBox& v = box->visible_box;
-  const cv::Rect window = cv::Rect(v.x_min, v.y_min, v.x_max - v.x_min, v.y_max - v.y_min) &
-                          cv::Rect(0, 0, instance->cols, instance->rows);
+  const cv::Rect window = VisibleRect(*box) & cv::Rect(0, 0, instance->cols, instance->rows);
   if (window.empty()) return 0;
   cv::Mat pieces, stats, centroids;
   const int n = cv::connectedComponentsWithStats((*instance)(window) == id, pieces, stats,
@@ -94,10 +97,7 @@ long long DropSpecks(const IslandOptions& options, FrameLabels* labels) {
   for (BoxLabel& box : labels->boxes) {
     const auto it = grown.find(static_cast<uint16_t>(box.instance + 1));
     if (it == grown.end()) continue;
-    const PixelBox& v = box.visible_box;
-    const cv::Rect window =
-        it->second | cv::Rect(v.x_min, v.y_min, v.x_max - v.x_min, v.y_max - v.y_min);
-    RecountVisible(labels->instance, window, it->first, &box);
+    RecountVisible(labels->instance, it->second | VisibleRect(box), it->first, &box);
   }
   return changed;
 }

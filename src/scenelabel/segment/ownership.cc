@@ -25,6 +25,20 @@ struct BoxMembership {
   std::vector<char> exclusive;
 };
 
+// Sets how many of the boxes whose reach holds triangle t (centroid c) hold it too, and the
+// smallest of them.
+void CountHoldingBoxes(const std::vector<OrientedBox>& boxes, const Eigen::Vector3d& c, int t,
+                       BoxMembership* m) {
+  m->box_count[t] = 0;
+  m->smallest_box[t] = -1;
+  for (const int k : m->in_reach[t]) {
+    if (!boxes[k].Contains(c)) continue;
+    ++m->box_count[t];
+    const int s = m->smallest_box[t];
+    if (s < 0 || boxes[k].Volume() < boxes[s].Volume()) m->smallest_box[t] = k;
+  }
+}
+
 BoxMembership FindMembership(const SurfaceGraph& g, const std::vector<OrientedBox>& boxes,
                              const OwnershipOptions& options) {
   const int n = g.size();
@@ -40,15 +54,9 @@ BoxMembership FindMembership(const SurfaceGraph& g, const std::vector<OrientedBo
   }
   tbb::parallel_for(0, n, [&](int t) {
     const Eigen::Vector3d c = g.centroid[t].cast<double>();
-    for (int k = 0; k < static_cast<int>(boxes.size()); ++k) {
-      if (!bounds[k].contains(c) || !reach[k].Contains(c)) continue;
-      m.in_reach[t].push_back(k);
-      if (boxes[k].Contains(c)) {
-        ++m.box_count[t];
-        const int s = m.smallest_box[t];
-        if (s < 0 || boxes[k].Volume() < boxes[s].Volume()) m.smallest_box[t] = k;
-      }
-    }
+    for (int k = 0; k < static_cast<int>(boxes.size()); ++k)
+      if (bounds[k].contains(c) && reach[k].Contains(c)) m.in_reach[t].push_back(k);
+    CountHoldingBoxes(boxes, c, t, &m);
   });
   m.exclusive.assign(n, 0);
   for (int t = 0; t < n; ++t) m.exclusive[t] = m.box_count[t] == 1 && m.in_reach[t].size() == 1;
@@ -134,15 +142,7 @@ void ExcludeBases(const SurfaceGraph& g, const std::vector<int32_t>& support,
     for (const int t : bases[k]) {
       std::vector<int>& reach = m->in_reach[t];
       reach.erase(std::remove(reach.begin(), reach.end(), static_cast<int>(k)), reach.end());
-      const Eigen::Vector3d c = g.centroid[t].cast<double>();
-      m->box_count[t] = 0;
-      m->smallest_box[t] = -1;
-      for (const int j : reach) {
-        if (!boxes[j].Contains(c)) continue;
-        ++m->box_count[t];
-        const int s = m->smallest_box[t];
-        if (s < 0 || boxes[j].Volume() < boxes[s].Volume()) m->smallest_box[t] = j;
-      }
+      CountHoldingBoxes(boxes, g.centroid[t].cast<double>(), t, m);
     }
   }
 }
