@@ -235,6 +235,7 @@ TEST(LabelThinPart, APoleTwoDepthPixelsWideKeepsItsPixels) {
   const double snapped = pole_iou({});
   const nlohmann::json snapped_report = ReadJson(scene / "labels" / "label_report.json");
   EXPECT_TRUE(snapped_report["colour_snap"]["applied"].get<bool>());
+  EXPECT_TRUE(snapped_report["colour_snap"]["between_objects"].get<bool>());
   EXPECT_GT(snapped_report["seconds"]["thread_seconds_colour"].get<double>(), 0.0);
   std::printf("pole mask IoU: %.3f snapped, %.3f as the depth draws it\n", snapped, unsnapped);
   EXPECT_GT(snapped, 0.9);

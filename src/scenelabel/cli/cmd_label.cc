@@ -78,6 +78,9 @@ void AddFrameOptions(CLI::App* cmd, LabelOptions* o) {
                   "The colour snap moves a pixel only where the object's and the background's "
                   "mean colours differ by this much (RGB distance, colour in 0..1)")
       ->capture_default_str();
+  cmd->add_flag(
+      "--no-snap-between-objects", [o](int64_t) { o->colour_snap.between_objects = false; },
+      "The colour snap leaves outlines between two objects as the geometry drew them");
   cmd->add_option("--speck-pixels", o->specks.min_pixels,
                   "A piece of an object's mask apart from the rest and smaller than this many "
                   "pixels goes to what surrounds it (0 = keep every piece)")

@@ -1,6 +1,8 @@
 #include "scenelabel/labels/colour_snap.h"
 
 #include <algorithm>
+#include <map>
+#include <memory>
 #include <opencv2/imgproc.hpp>
 
 #include "scenelabel/util/error.h"
@@ -50,9 +52,12 @@ class LocalMeans {
     cv::blur(all, all_, box, cv::Point(-1, -1), cv::BORDER_REPLICATE);
   }
 
-  // The two means around pixel (r, c); false where the cells around hold only one side.
+  // The two means around pixel (r, c); false where the cells around hold only one side, or
+  // (r, c) lies outside the image the means were taken over.
   bool Means(int r, int c, cv::Vec3f* object, cv::Vec3f* background) const {
+    if (r < 0 || c < 0) return false;
     const int cr = r / kCell, cc = c / kCell;
+    if (cr >= fraction_.rows || cc >= fraction_.cols) return false;
     const float f = fraction_.at<float>(cr, cc);
     if (f < 1e-3f || f > 1 - 1e-3f) return false;
     const cv::Vec3f in = inside_.at<cv::Vec3f>(cr, cc), all = all_.at<cv::Vec3f>(cr, cc);
@@ -65,6 +70,16 @@ class LocalMeans {
   cv::Mat fraction_, inside_, all_;  // per cell: the object's share, its colour x share, colour
 };
 
+// Whether `pixel` is nearer colour `first` than `second`, where the two differ by min_contrast;
+// `drawn` where they do not.
+bool NearerFirst(const cv::Vec3b& pixel, const cv::Vec3f& first, const cv::Vec3f& second,
+                 bool drawn, float min_contrast_255) {
+  const cv::Vec3f d = first - second;
+  if (d.dot(d) < min_contrast_255 * min_contrast_255) return drawn;
+  const cv::Vec3f p(pixel), a = p - first, b = p - second;
+  return a.dot(a) < b.dot(b);
+}
+
 // Whether pixel (r, c) of the window, colour `pixel`, is the object's by the colour: nearer the
 // object's mean colour around it than the background's, where the two differ by min_contrast
 // (colour in 0..1). `drawn` where they do not, or the window holds one side only.
@@ -72,14 +87,52 @@ bool ObjectByColour(const LocalMeans& means, int r, int c, const cv::Vec3b& pixe
                     float min_contrast_255) {
   cv::Vec3f object, background;
   if (!means.Means(r, c, &object, &background)) return drawn;
-  const cv::Vec3f d = object - background;
-  if (d.dot(d) < min_contrast_255 * min_contrast_255) return drawn;
-  const cv::Vec3f p(pixel), a = p - object, b = p - background;
-  return a.dot(a) < b.dot(b);
+  return NearerFirst(pixel, object, background, drawn, min_contrast_255);
 }
 
-void SnapBox(const cv::Mat& bgr, const ColourSnapOptions& options, cv::Mat* instance,
-             BoxLabel* box) {
+// The same between the object and one other object (`other`: the means of that object's pixels):
+// the two objects' own mean colours, not the object's against all else, where the background
+// meets both.
+struct OtherMeans {
+  cv::Point origin;  // of the part of the window they cover
+  std::unique_ptr<LocalMeans> means;
+};
+
+bool ObjectNotOther(const LocalMeans& means, const OtherMeans& other, int r, int c,
+                    const cv::Vec3b& pixel, bool drawn, float min_contrast_255) {
+  cv::Vec3f object, rest, other_object;
+  if (!other.means || !means.Means(r, c, &object, &rest) ||
+      !other.means->Means(r - other.origin.y, c - other.origin.x, &other_object, &rest))
+    return drawn;
+  return NearerFirst(pixel, object, other_object, drawn, min_contrast_255);
+}
+
+// The other object nearest pixel (r, c) of `labels` within `band` pixels (not `id`, not the
+// background); 0 where there is none.
+uint16_t NearestOther(const cv::Mat& labels, int r, int c, int band, uint16_t id) {
+  uint16_t best = 0;
+  int best_d2 = band * band + 1;
+  for (int dr = -band; dr <= band; ++dr) {
+    if (r + dr < 0 || r + dr >= labels.rows) continue;
+    const uint16_t* l = labels.ptr<uint16_t>(r + dr);
+    for (int dc = -band; dc <= band; ++dc) {
+      if (c + dc < 0 || c + dc >= labels.cols) continue;
+      const uint16_t v = l[c + dc];
+      const int d2 = dr * dr + dc * dc;
+      if (v != 0 && v != id && d2 < best_d2) {
+        best = v;
+        best_d2 = d2;
+      }
+    }
+  }
+  return best;
+}
+
+// Snaps one object's outline; `traded` gets, per other object that lost or gained pixels, the
+// image rectangle where it did (its visible pixels are recounted there afterwards).
+void SnapBox(const cv::Mat& bgr, const ColourSnapOptions& options,
+             const std::vector<BoxLabel>& boxes, cv::Mat* instance, BoxLabel* box,
+             std::map<uint16_t, cv::Rect>* traded) {
   const uint16_t id = static_cast<uint16_t>(box->instance + 1);
   const cv::Rect window =
       SnapWindow(box->visible_box, options.band_px + options.radius_px, instance->size());
@@ -91,10 +144,36 @@ void SnapBox(const cv::Mat& bgr, const ColourSnapOptions& options, cv::Mat* inst
   cv::Mat outer, inner, near_others;
   cv::dilate(mask, outer, kernel);
   cv::erode(mask, inner, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(255));
-  // Where another object is within the band, the outline between the two stays as drawn.
   cv::dilate((labels != id) & (labels != 0), near_others, kernel);
   const cv::Mat colour = bgr(window);
   const LocalMeans means(colour, mask, options.radius_px);
+  // Per other object met, when first met: its means over the part of the window near it (its
+  // visible box, which pixels traded before may have outgrown by a band, grown by the band and
+  // the means' window and two cells).
+  const int reach = 2 * options.band_px + options.radius_px + 2 * LocalMeans::kCell;
+  std::map<uint16_t, OtherMeans> other_means;
+  const auto ObjectMeans = [&](uint16_t other) -> const OtherMeans& {
+    const auto [it, added] = other_means.try_emplace(other);
+    OtherMeans& m = it->second;
+    if (added) {
+      cv::Rect near = window;
+      for (const BoxLabel& b : boxes)
+        if (b.instance + 1 == other) near &= SnapWindow(b.visible_box, reach, instance->size());
+      near -= window.tl();
+      // On the window's cells, and as far from their edges as the window's own means: the same
+      // means as over the whole window, at a fraction of the cost beside a large object.
+      const int k = LocalMeans::kCell;
+      const int x0 = near.x / k * k, y0 = near.y / k * k;
+      const int x1 = std::min(window.width, (near.x + near.width + k - 1) / k * k);
+      const int y1 = std::min(window.height, (near.y + near.height + k - 1) / k * k);
+      near = near.empty() ? near : cv::Rect(x0, y0, x1 - x0, y1 - y0);
+      m.origin = near.tl();
+      if (!near.empty())
+        m.means =
+            std::make_unique<LocalMeans>(colour(near), labels(near) == other, options.radius_px);
+    }
+    return m;
+  };
   const auto min_contrast = static_cast<float>(255.0 * options.min_contrast);
   for (int r = 0; r < window.height; ++r) {
     uint16_t* l = labels.ptr<uint16_t>(r);
@@ -103,11 +182,22 @@ void SnapBox(const cv::Mat& bgr, const ColourSnapOptions& options, cv::Mat* inst
     const uint8_t* other = near_others.ptr<uint8_t>(r);
     const cv::Vec3b* px = colour.ptr<cv::Vec3b>(r);
     for (int c = 0; c < window.width; ++c) {
-      // Not in the band, or on or beside another object (near_others holds their pixels too).
-      if (!o[c] || in[c] || other[c]) continue;
+      if (!o[c] || in[c]) continue;  // not within the band of the outline
+      if (other[c] && !options.between_objects) continue;
       const bool drawn = l[c] == id;
-      const bool object = ObjectByColour(means, r, c, px[c], drawn, min_contrast);
-      if (object != drawn) l[c] = object ? id : 0;
+      // The other side: the object drawn there, or the other object within the band, if any.
+      const uint16_t other_side = !drawn     ? l[c]
+                                  : other[c] ? NearestOther(labels, r, c, options.band_px, id)
+                                             : 0;
+      const bool object = other_side == 0 ? ObjectByColour(means, r, c, px[c], drawn, min_contrast)
+                                          : ObjectNotOther(means, ObjectMeans(other_side), r, c,
+                                                           px[c], drawn, min_contrast);
+      if (object == drawn) continue;
+      l[c] = object ? id : other_side;
+      if (other_side == 0) continue;
+      const cv::Rect pixel(window.x + c, window.y + r, 1, 1);
+      auto [it, added] = traded->emplace(other_side, pixel);
+      if (!added) it->second |= pixel;
     }
   }
   RecountVisible(*instance, window, id, box);
@@ -119,7 +209,16 @@ void SnapToColour(const cv::Mat& bgr, const ColourSnapOptions& options, FrameLab
   options.Validate();
   if (options.band_px == 0 || labels->boxes.empty()) return;
   SL_CHECK(bgr.type() == CV_8UC3 && bgr.size() == labels->instance.size());
-  for (BoxLabel& box : labels->boxes) SnapBox(bgr, options, &labels->instance, &box);
+  std::map<uint16_t, cv::Rect> traded;
+  for (BoxLabel& box : labels->boxes)
+    SnapBox(bgr, options, labels->boxes, &labels->instance, &box, &traded);
+  for (BoxLabel& box : labels->boxes) {
+    const auto it = traded.find(static_cast<uint16_t>(box.instance + 1));
+    if (it == traded.end()) continue;
+    const PixelBox& v = box.visible_box;
+    const cv::Rect drawn(v.x_min, v.y_min, v.x_max - v.x_min, v.y_max - v.y_min);
+    RecountVisible(labels->instance, it->second | drawn, it->first, &box);
+  }
   labels->boxes.erase(std::remove_if(labels->boxes.begin(), labels->boxes.end(),
                                      [](const BoxLabel& b) { return b.visible_pixels == 0; }),
                       labels->boxes.end());

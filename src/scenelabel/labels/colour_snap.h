@@ -3,8 +3,10 @@
 // depth pixels wide but 14 colour pixels. Within a band of the outline between an object and the
 // background, each pixel goes to the side whose mean colour around it (the object's drawn pixels
 // within the window, and the background's) is nearer its own colour, where the two means differ
-// enough; elsewhere, and where the window holds one side only, it stays as drawn. Pixels between
-// two objects keep their owner; only object and background trade.
+// enough; elsewhere, and where the window holds one side only, it stays as drawn. Between two
+// objects (a food packet on a box, a bottle before a pillow) the outline moves the same way: a
+// pixel the object gives up goes to the other object within the band, and one it takes may be
+// the other's.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -18,6 +20,8 @@ struct ColourSnapOptions {
   int radius_px = 12;  // the window the two mean colours are taken over: (2 r + 1)^2 pixels
   // The two means must be this far apart (RGB distance, colour in 0..1) for a pixel to move.
   double min_contrast = 0.1;
+  // Whether outlines between two objects move too (else only object and background trade).
+  bool between_objects = true;
 
   void Validate() const;  // throws OptionError naming the field
 };

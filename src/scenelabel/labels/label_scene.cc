@@ -291,6 +291,7 @@ nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const F
        {{"band_px", options.colour_snap.band_px},
         {"radius_px", options.colour_snap.radius_px},
         {"min_contrast", options.colour_snap.min_contrast},
+        {"between_objects", options.colour_snap.between_objects},
         {"applied", result.colour_snapped}}},
       {"specks",
        {{"min_pixels", options.paper_rule ? 0 : options.specks.min_pixels},

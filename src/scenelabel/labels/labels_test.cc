@@ -490,14 +490,18 @@ TEST(ColourSnap, MovesAnOutlineOntoTheColourEdgeWithinTheBand) {
   EXPECT_GE(b.amodal_box.x_max, b.visible_box.x_max);
 }
 
-TEST(ColourSnap, OffChangesNothingAndNeighboursKeepTheirPixels) {
+TEST(ColourSnap, OffChangesNothingAndNeighboursTradeByTheColourToo) {
   SnapScene s;
-  // A second object right of the bar, touching the labelled mask.
+  // A second, green object right of the bar (columns 44-51), touching it: the geometry drew the
+  // bar's two right columns (42, 43) as object 2's.
+  s.bgr(cv::Rect(44, 5, 8, 50)).setTo(cv::Scalar(40, 160, 40));
   s.labels.instance(cv::Rect(42, 5, 10, 50)).setTo(2);
   BoxLabel neighbour = s.labels.boxes[0];
   neighbour.instance = 1;
   neighbour.visible_box = {42, 5, 52, 55};
   neighbour.visible_pixels = 500;
+  neighbour.amodal_pixels = 500;
+  neighbour.amodal_box = neighbour.visible_box;
   s.labels.boxes.push_back(neighbour);
   const cv::Mat before = s.labels.instance.clone();
   ColourSnapOptions off;
@@ -508,12 +512,18 @@ TEST(ColourSnap, OffChangesNothingAndNeighboursKeepTheirPixels) {
   on.band_px = 3;
   on.radius_px = 8;
   SnapToColour(s.bgr, on, &s.labels);
-  // Object 2's pixels on the bar's colour (columns 42 and 43), which object 1 would take from
-  // the background, stay object 2's: only object and background trade.
+  // Object 2's pixels on the bar's colour go to object 1; object 2 keeps its green.
+  int wrong = 0;
   for (int r = 5; r < 55; ++r)
-    for (int c = 42; c < 44; ++c)
-      EXPECT_EQ(s.labels.instance.at<uint16_t>(r, c), 2) << r << "," << c;
+    for (int c = 40; c < 48; ++c) wrong += s.labels.instance.at<uint16_t>(r, c) != (c < 44 ? 1 : 2);
+  EXPECT_LE(wrong, 10);
   EXPECT_EQ(s.labels.instance.at<uint16_t>(30, 29), 0);  // object 1's too-wide left side went
+  ASSERT_EQ(s.labels.boxes.size(), 2u);
+  const BoxLabel& b = s.labels.boxes[1];  // object 2, recounted
+  EXPECT_EQ(b.visible_pixels, cv::countNonZero(s.labels.instance == 2));
+  EXPECT_NEAR(b.visible_box.x_min, 44, 1);
+  EXPECT_EQ(b.visible_box.x_max, 52);
+  EXPECT_EQ(b.amodal_pixels, 500);  // what the mesh drew, hidden or not, is unchanged
   on.band_px = -1;
   EXPECT_THROW(on.Validate(), OptionError);
 }

@@ -23,6 +23,12 @@ struct BoxMembership {
   // it as it is: the top an object stands on does not become the seeds of the object beneath,
   // right at the first one's foot).
   std::vector<char> exclusive;
+  // Per box, what its object stands on (ExcludeBases) when that is another annotated object's
+  // top: the up direction and the base's height along it (world); has_base 0 where there is no
+  // base or it is not such a top.
+  std::vector<char> has_base;
+  std::vector<Eigen::Vector3f> base_up;
+  std::vector<float> base_height;
 };
 
 // Sets how many of the boxes whose reach holds triangle t (centroid c) hold it too, and the
@@ -93,9 +99,15 @@ double BusiestHeight(const std::map<int, double>& bins, double inlier) {
 
 // The triangles of what box k's object stands on (OwnershipOptions::base_*): facing up at the
 // box's bottom, at one height, mostly outside the box. Empty when there is no such surface.
-std::vector<int> BaseTriangles(const SurfaceGraph& g, const std::vector<int32_t>& support,
-                               const BoxMembership& m, const OrientedBox& box, int k,
-                               const OwnershipOptions& o) {
+struct BaseSurface {
+  std::vector<int> triangles;
+  Eigen::Vector3f up = Eigen::Vector3f::UnitY();
+  float height = 0;  // of the surface along up (world)
+};
+
+BaseSurface BaseTriangles(const SurfaceGraph& g, const std::vector<int32_t>& support,
+                          const BoxMembership& m, const OrientedBox& box, int k,
+                          const OwnershipOptions& o) {
   const int a = UpAxis(box);
   Eigen::Vector3f up = box.rotation.toRotationMatrix().col(a).cast<float>();
   if (up.y() < 0) up = -up;
@@ -116,7 +128,10 @@ std::vector<int> BaseTriangles(const SurfaceGraph& g, const std::vector<int32_t>
   }
   if (candidates.empty()) return {};
   const double level = BusiestHeight(bins, o.base_inlier_m);
-  std::vector<int> base;
+  BaseSurface out;
+  out.up = up;
+  out.height = up.dot(bottom) + static_cast<float>(level);
+  std::vector<int>& base = out.triangles;
   double area = 0, outside = 0;
   for (size_t i = 0; i < candidates.size(); ++i) {
     if (std::abs(heights[i] - level) > o.base_inlier_m) continue;
@@ -126,25 +141,70 @@ std::vector<int> BaseTriangles(const SurfaceGraph& g, const std::vector<int32_t>
     if (!box.Contains(g.centroid[t].cast<double>())) outside += g.area[t];
   }
   if (area < o.base_min_area_m2 || outside < o.base_outside_fraction * area) return {};
-  return base;
+  return out;
 }
 
-// Takes each box off the surface its object stands on: neither its reach nor its box holds it.
+// Whether most of box k's base (by area) lies within the reach of another box whose bottom is
+// at least base_object_height_m below it: the top of an annotated object beneath, not the floor
+// at a neighbour's foot.
+bool BaseOnAnotherObject(const SurfaceGraph& g, const BoxMembership& m,
+                         const std::vector<OrientedBox>& boxes, int k, const BaseSurface& base,
+                         const OwnershipOptions& o) {
+  double area = 0, held = 0;
+  for (const int t : base.triangles) {
+    area += g.area[t];
+    for (const int j : m.in_reach[t]) {
+      const OrientedBox& b = boxes[j];
+      const float bottom =
+          base.up.dot(b.center.cast<float>()) - static_cast<float>(b.dimensions[UpAxis(b)] / 2);
+      if (j != k && base.height - bottom >= static_cast<float>(o.base_object_height_m)) {
+        held += g.area[t];
+        break;
+      }
+    }
+  }
+  return area > 0 && held >= 0.5 * area;
+}
+
+// Takes each box off the surface its object stands on, and off what lies below that surface
+// outside the box (its rounded edge, the sides of the object beneath): neither its reach nor its
+// box holds them.
 void ExcludeBases(const SurfaceGraph& g, const std::vector<int32_t>& support,
                   const std::vector<OrientedBox>& boxes, const OwnershipOptions& o,
                   BoxMembership* m) {
+  m->has_base.assign(boxes.size(), 0);
+  m->base_up.assign(boxes.size(), Eigen::Vector3f::UnitY());
+  m->base_height.assign(boxes.size(), 0.0f);
   if (o.base_outside_fraction <= 0) return;
-  std::vector<std::vector<int>> bases(boxes.size());
+  std::vector<BaseSurface> bases(boxes.size());
   tbb::parallel_for(size_t{0}, boxes.size(), [&](size_t k) {
     bases[k] = BaseTriangles(g, support, *m, boxes[k], static_cast<int>(k), o);
   });
+  std::vector<char> off(g.size(), 0);
   for (size_t k = 0; k < boxes.size(); ++k) {
-    for (const int t : bases[k]) {
+    m->has_base[k] = BaseOnAnotherObject(g, *m, boxes, static_cast<int>(k), bases[k], o);
+    m->base_up[k] = bases[k].up;
+    m->base_height[k] = bases[k].height;
+    for (const int t : bases[k].triangles) {
       std::vector<int>& reach = m->in_reach[t];
       reach.erase(std::remove(reach.begin(), reach.end(), static_cast<int>(k)), reach.end());
-      CountHoldingBoxes(boxes, g.centroid[t].cast<double>(), t, m);
+      off[t] = 1;
     }
   }
+  tbb::parallel_for(0, g.size(), [&](int t) {
+    const Eigen::Vector3d c = g.centroid[t].cast<double>();
+    std::vector<int>& reach = m->in_reach[t];
+    const size_t before = reach.size();
+    reach.erase(std::remove_if(reach.begin(), reach.end(),
+                               [&](int k) {
+                                 return m->has_base[k] &&
+                                        g.centroid[t].dot(m->base_up[k]) <
+                                            m->base_height[k] - o.base_below_m &&
+                                        !boxes[k].Contains(c);
+                               }),
+                reach.end());
+    if (off[t] || reach.size() != before) CountHoldingBoxes(boxes, c, t, m);
+  });
 }
 
 // Inside one box and within no other box's reach: surely that box's (smallest_box), unless it is
@@ -167,6 +227,14 @@ std::vector<char> NestedBoxes(const SurfaceGraph& g, const std::vector<int32_t>&
   for (size_t k = 0; k < num_boxes; ++k)
     nested[k] = inside[k] > 0 && exclusive[k] < options.nested_fraction * inside[k];
   return nested;
+}
+
+// Whether triangle t lies within base_clear_m above box k's base (or below it): where the object
+// meets what it stands on, which the flood, not a nested box's seeds, decides.
+bool NearBase(const SurfaceGraph& g, const BoxMembership& m, int k, int t,
+              const OwnershipOptions& o) {
+  if (!m.has_base[k] || o.base_clear_m <= 0) return false;
+  return g.centroid[t].dot(m.base_up[k]) - m.base_height[k] < static_cast<float>(o.base_clear_m);
 }
 
 class OwnerFlood {
@@ -269,6 +337,12 @@ void OwnershipOptions::Validate() const {
     throw OptionError("base_inlier_m", "metres in (0, 0.05]");
   if (!(base_min_area_m2 >= 0 && base_min_area_m2 <= 10))
     throw OptionError("base_min_area_m2", "square metres in 0..10");
+  if (!(base_clear_m >= 0 && base_clear_m <= 0.2))
+    throw OptionError("base_clear_m", "metres in 0..0.2");
+  if (!(base_below_m >= 0 && base_below_m <= 0.2))
+    throw OptionError("base_below_m", "metres in 0..0.2");
+  if (!(base_object_height_m >= 0 && base_object_height_m <= 1))
+    throw OptionError("base_object_height_m", "metres in 0..1");
 }
 
 OrientedBox BoxReach(const OrientedBox& box, const OwnershipOptions& options) {
@@ -296,7 +370,8 @@ std::vector<int32_t> OwnSurfaces(const SurfaceGraph& graph, const std::vector<in
     const int k = membership.smallest_box[t];
     if (support[t] >= 0 || membership.in_reach[t].empty())
       flood.Seed(t, kBackground);
-    else if (k >= 0 && (Exclusive(membership, t) || nested[k]))
+    else if (k >= 0 && (Exclusive(membership, t) ||
+                        (nested[k] && !NearBase(graph, membership, k, t, options))))
       flood.Seed(t, k);
   }
   std::vector<int32_t> owner = flood.Run();

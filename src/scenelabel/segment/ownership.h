@@ -8,12 +8,12 @@
 // the creases between objects decide. A box never owns the surface its object stands on (the top
 // of an annotated object beneath it, which continues beyond the box). A box whose surface lies
 // mostly in such overlaps (an object inside another's box) seeds all of it where it is the smallest
-// box. From the seeds, owners spread over the surface graph (Dijkstra, all at once), where a step
-// costs its length, more where the surface folds inwards (the valley where an object meets its
-// neighbour or the floor) and where the colour changes. A triangle belongs to whoever reaches it
-// cheapest. So a surface in the overlap of two boxes goes to the object it continues smoothly from,
-// a box drawn a little small still gets its object's top, and each object's region is connected to
-// its seeds.
+// box, except just above what its object stands on. From the seeds, owners spread over the surface
+// graph (Dijkstra, all at once), where a step costs its length, more where the surface folds
+// inwards (the valley where an object meets its neighbour or the floor) and where the colour
+// changes. A triangle belongs to whoever reaches it cheapest. So a surface in the overlap of two
+// boxes goes to the object it continues smoothly from, a box drawn a little small still gets its
+// object's top, and each object's region is connected to its seeds.
 #pragma once
 
 #include <cstdint>
@@ -52,6 +52,16 @@ struct OwnershipOptions {
   double base_normal_deg = 20.0;
   double base_inlier_m = 0.006;
   double base_min_area_m2 = 0.002;
+  // Where that surface is another object's top (mostly within the reach of a box whose bottom
+  // lies base_object_height_m or more below it; not the floor at a neighbour's foot), the box
+  // does not own what lies more than base_below_m below it outside the box either: the top's own
+  // edge, rounded by the fused mesh, and the sides of the object beneath.
+  double base_below_m = 0.001;
+  double base_object_height_m = 0.03;
+  // A nested box (see nested_fraction) seeds nothing within base_clear_m above such a top, nor
+  // below it: where its object meets what it stands on (the rounded valley of the fused mesh, the
+  // top's edge beside the foot), the flood decides, not the loose box's outline. 0: it seeds there.
+  double base_clear_m = 0.015;
 
   void Validate() const;  // throws OptionError naming the field
 };

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <numeric>
@@ -210,30 +212,76 @@ float StackedHeight(float x, float z) {
   return kLower.height + (kUpper.height - kLower.height) * u * u;
 }
 
-// The share (by area) of the lower block's visible top that box 0 (the lower block's) owns.
-double LowerTopOwned(const OwnershipOptions& options) {
-  const Mesh mesh = HeightField(
-      StackedHeight,
+// The same, as a 1 cm fused mesh rounds it where the lower top around the upper block is narrow
+// (1.5 cm on the long sides): the lower top's edge rounded over 1 cm, the valley at the upper
+// block's foot widened by 1 cm onto the lower top, so the strip between them has no flat part.
+const Block kNarrowLower{-0.19f, 0.19f, -0.06f, 0.06f, 0.10f};
+
+float Distance(const Block& b, float x, float z) {  // from outside the block to its outline
+  const float dx = std::max({b.x0 - x, x - b.x1, 0.0f}), dz = std::max({b.z0 - z, z - b.z1, 0.0f});
+  return std::sqrt(dx * dx + dz * dz);
+}
+
+float RoundedStackedHeight(float x, float z) {
+  if (!kNarrowLower.Holds(x, z)) return 0.0f;
+  if (kUpper.Holds(x, z)) return StackedHeight(x, z);
+  const float r = 0.01f;
+  const float edge = std::min(
+      {x - kNarrowLower.x0, kNarrowLower.x1 - x, z - kNarrowLower.z0, kNarrowLower.z1 - z});
+  float h = kNarrowLower.height;
+  if (edge < r) h -= r - std::sqrt(r * r - (r - edge) * (r - edge));
+  const float out = Distance(kUpper, x, z);
+  if (out < r) h += 0.02f * (1 - out / r) * (1 - out / r);
+  return h;
+}
+
+Mesh StackedBlocks(float (*height)(float, float) = StackedHeight) {
+  return HeightField(
+      height,
       [](float x, float z) {
         return kUpper.Holds(x, z) ? Eigen::Vector3f(0.7f, 0.1f, 0.1f)
                                   : Eigen::Vector3f(0.45f, 0.3f, 0.15f);
       },
       -0.6f, 0.6f, -0.6f, 0.6f, 0.005f);
+}
+
+// Shares (by area) of the stacked blocks' surfaces that their own boxes own (box 0 the lower
+// block's, box 1 the upper's): the lower block's visible top, its walls, the upper block above its
+// fillet.
+struct StackedShares {
+  double lower_top = 0, lower_walls = 0, upper = 0;
+};
+
+StackedShares StackedOwnership(const std::vector<OrientedBox>& boxes,
+                               const OwnershipOptions& options,
+                               float (*height)(float, float) = StackedHeight) {
+  const Mesh mesh = StackedBlocks(height);
   const SurfaceGraph g = BuildSurfaceGraph(mesh);
-  // Boxes as drawn: the lower one ends 4 mm below its top, the upper one starts 4 mm above it
-  // and is 1 cm short of the upper block's length.
-  const std::vector<OrientedBox> boxes = {AxisBox({-0.195, -0.01, -0.08}, {0.195, 0.096, 0.08}),
-                                          AxisBox({-0.115, 0.104, -0.046}, {0.115, 0.21, 0.046})};
   const SupportSurfaces support = FindSupportSurfaces(g, Reach(boxes));
   const std::vector<int32_t> owner = OwnSurfaces(g, support.surface, boxes, options);
-  double top = 0, owned = 0;
+  std::array<double, 3> area{}, owned{};
   for (int t = 0; t < g.size(); ++t) {
     const Eigen::Vector3f& c = g.centroid[t];
-    if (std::abs(c.y() - kLower.height) > 0.002f || kUpper.Holds(c.x(), c.z())) continue;
-    top += g.area[t];
-    owned += owner[t] == 0 ? g.area[t] : 0.0;
+    int part = -1;
+    if (c.y() > kLower.height - 0.012f && c.y() < kLower.height + 0.002f &&
+        !kUpper.Holds(c.x(), c.z()))
+      part = 0;
+    if (c.y() > 0.005f && c.y() < kLower.height - 0.012f) part = 1;
+    if (c.y() > kLower.height + 0.02f && kUpper.Holds(c.x(), c.z())) part = 2;
+    if (part < 0) continue;
+    area[part] += g.area[t];
+    owned[part] += owner[t] == (part == 2 ? 1 : 0) ? g.area[t] : 0.0;
   }
-  return owned / top;
+  return {owned[0] / area[0], owned[1] / area[1], owned[2] / area[2]};
+}
+
+// Boxes as drawn: the lower one ends 4 mm below its top, the upper one starts 4 mm above it and
+// is 1 cm short of the upper block's length.
+double LowerTopOwned(const OwnershipOptions& options) {
+  return StackedOwnership({AxisBox({-0.195, -0.01, -0.08}, {0.195, 0.096, 0.08}),
+                           AxisBox({-0.115, 0.104, -0.046}, {0.115, 0.21, 0.046})},
+                          options)
+      .lower_top;
 }
 
 TEST(OwnSurfaces, WhatAnObjectStandsOnStaysTheObjectBeneaths) {
@@ -242,6 +290,31 @@ TEST(OwnSurfaces, WhatAnObjectStandsOnStaysTheObjectBeneaths) {
   OwnershipOptions off;
   off.base_outside_fraction = 0;
   EXPECT_LT(LowerTopOwned(off), 0.9);
+}
+
+// Boxes as loose as dev seed 1010's: the lower block's box reaches 9 cm over its top (so the upper
+// block lies wholly in its reach, and the upper box is nested), the upper box starts 8 mm below
+// the lower top and reaches 2 cm beyond the upper block's sides, to 1 cm of the lower top's edge.
+TEST(OwnSurfaces, ALooseBoxOnAnotherObjectKeepsOffItsTopAndSides) {
+  const std::vector<OrientedBox> boxes = {AxisBox({-0.195, -0.01, -0.065}, {0.195, 0.19, 0.065}),
+                                          AxisBox({-0.13, 0.092, -0.055}, {0.13, 0.21, 0.055})};
+  auto shares = [&](double clear_m, double below_m) {
+    OwnershipOptions o;
+    o.base_clear_m = clear_m;
+    o.base_below_m = below_m;
+    return StackedOwnership(boxes, o, RoundedStackedHeight);
+  };
+  const OwnershipOptions defaults;
+  const StackedShares on = shares(defaults.base_clear_m, defaults.base_below_m);
+  EXPECT_GT(on.lower_top, 0.9);
+  EXPECT_GT(on.lower_walls, 0.99);
+  EXPECT_GT(on.upper, 0.97);
+  // Without the two rules the upper box seeds the lower top's strip inside it and floods over its
+  // rounded edge; each rule alone wins much of it back.
+  const double none = shares(0, 0.2).lower_top;
+  EXPECT_LT(none, 0.8);
+  EXPECT_GT(shares(defaults.base_clear_m, 0.2).lower_top, none + 0.1);
+  EXPECT_GT(shares(0, defaults.base_below_m).lower_top, none + 0.1);
 }
 
 TEST(OwnershipOptions, BadFieldsAreNamed) {
@@ -255,6 +328,12 @@ TEST(OwnershipOptions, BadFieldsAreNamed) {
   }
   o = OwnershipOptions();
   o.base_inlier_m = 0;
+  EXPECT_THROW(o.Validate(), OptionError);
+  o = OwnershipOptions();
+  o.base_clear_m = -0.01;
+  EXPECT_THROW(o.Validate(), OptionError);
+  o = OwnershipOptions();
+  o.base_below_m = std::nan("");
   EXPECT_THROW(o.Validate(), OptionError);
   SupportSurfaceOptions s;
   s.loose_inlier_m = 0.001;
