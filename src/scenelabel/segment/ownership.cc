@@ -180,11 +180,13 @@ void ExcludeBases(const SurfaceGraph& g, const std::vector<int32_t>& support,
   tbb::parallel_for(size_t{0}, boxes.size(), [&](size_t k) {
     bases[k] = BaseTriangles(g, support, *m, boxes[k], static_cast<int>(k), o);
   });
-  std::vector<char> off(g.size(), 0);
-  for (size_t k = 0; k < boxes.size(); ++k) {
+  for (size_t k = 0; k < boxes.size(); ++k) {  // on the reaches as drawn, for every box alike
     m->has_base[k] = BaseOnAnotherObject(g, *m, boxes, static_cast<int>(k), bases[k], o);
     m->base_up[k] = bases[k].up;
     m->base_height[k] = bases[k].height;
+  }
+  std::vector<char> off(g.size(), 0);
+  for (size_t k = 0; k < boxes.size(); ++k) {
     for (const int t : bases[k].triangles) {
       std::vector<int>& reach = m->in_reach[t];
       reach.erase(std::remove(reach.begin(), reach.end(), static_cast<int>(k)), reach.end());
