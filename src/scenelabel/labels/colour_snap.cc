@@ -132,7 +132,7 @@ uint16_t NearestOther(const cv::Mat& labels, int r, int c, int band, uint16_t id
 // image rectangle where it did (its visible pixels are recounted there afterwards).
 void SnapBox(const cv::Mat& bgr, const ColourSnapOptions& options,
              const std::vector<BoxLabel>& boxes, cv::Mat* instance, BoxLabel* box,
-             std::map<uint16_t, cv::Rect>* traded) {
+             ChangedRects* traded) {
   const uint16_t id = static_cast<uint16_t>(box->instance + 1);
   const cv::Rect window =
       SnapWindow(box->visible_box, options.band_px + options.radius_px, instance->size());
@@ -195,9 +195,7 @@ void SnapBox(const cv::Mat& bgr, const ColourSnapOptions& options,
       if (object == drawn) continue;
       l[c] = object ? id : other_side;
       if (other_side == 0) continue;
-      const cv::Rect pixel(window.x + c, window.y + r, 1, 1);
-      auto [it, added] = traded->emplace(other_side, pixel);
-      if (!added) it->second |= pixel;
+      AddChanged(other_side, cv::Rect(window.x + c, window.y + r, 1, 1), traded);
     }
   }
   RecountVisible(*instance, window, id, box);
@@ -209,16 +207,10 @@ void SnapToColour(const cv::Mat& bgr, const ColourSnapOptions& options, FrameLab
   options.Validate();
   if (options.band_px == 0 || labels->boxes.empty()) return;
   SL_CHECK(bgr.type() == CV_8UC3 && bgr.size() == labels->instance.size());
-  std::map<uint16_t, cv::Rect> traded;
+  ChangedRects traded;
   for (BoxLabel& box : labels->boxes)
     SnapBox(bgr, options, labels->boxes, &labels->instance, &box, &traded);
-  for (BoxLabel& box : labels->boxes) {
-    const auto it = traded.find(static_cast<uint16_t>(box.instance + 1));
-    if (it == traded.end()) continue;
-    const PixelBox& v = box.visible_box;
-    const cv::Rect drawn(v.x_min, v.y_min, v.x_max - v.x_min, v.y_max - v.y_min);
-    RecountVisible(labels->instance, it->second | drawn, it->first, &box);
-  }
+  RecountChanged(traded, labels);
   labels->boxes.erase(std::remove_if(labels->boxes.begin(), labels->boxes.end(),
                                      [](const BoxLabel& b) { return b.visible_pixels == 0; }),
                       labels->boxes.end());

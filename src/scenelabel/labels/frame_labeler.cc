@@ -599,4 +599,22 @@ void RecountVisible(const cv::Mat& instance, const cv::Rect& window, uint16_t id
   box->visible_fraction = box->amodal_pixels > 0 ? double(count) / double(box->amodal_pixels) : 0.0;
 }
 
+cv::Rect VisibleRect(const BoxLabel& box) {
+  const PixelBox& v = box.visible_box;
+  return {v.x_min, v.y_min, v.x_max - v.x_min, v.y_max - v.y_min};
+}
+
+void AddChanged(uint16_t label, const cv::Rect& rect, ChangedRects* changed) {
+  auto [it, added] = changed->emplace(label, rect);
+  if (!added) it->second |= rect;
+}
+
+void RecountChanged(const ChangedRects& changed, FrameLabels* labels) {
+  for (BoxLabel& box : labels->boxes) {
+    const auto it = changed.find(static_cast<uint16_t>(box.instance + 1));
+    if (it == changed.end()) continue;
+    RecountVisible(labels->instance, it->second | VisibleRect(box), it->first, &box);
+  }
+}
+
 }  // namespace scenelabel

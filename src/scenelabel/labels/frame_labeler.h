@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <vector>
@@ -68,6 +69,16 @@ struct FrameLabels {
 // Re-counts box's visible pixels, visible box and visible fraction from `instance` (value id)
 // after a step moved its mask, all inside `window`; the amodal mask grows to hold the visible one.
 void RecountVisible(const cv::Mat& instance, const cv::Rect& window, uint16_t id, BoxLabel* box);
+
+// A box's visible box as an image rectangle.
+cv::Rect VisibleRect(const BoxLabel& box);
+
+// Where a step moved pixels of objects other than the one it worked on: per label (instance + 1),
+// the image rectangle they changed in.
+using ChangedRects = std::map<uint16_t, cv::Rect>;
+void AddChanged(uint16_t label, const cv::Rect& rect, ChangedRects* changed);
+// Re-counts each such object over that rectangle and its visible box (RecountVisible).
+void RecountChanged(const ChangedRects& changed, FrameLabels* labels);
 
 // The scene mesh with an owner per triangle: a box index, or -1 for background.
 struct LabelMesh {

@@ -16,11 +16,6 @@ void IslandOptions::Validate() const {
 
 namespace {
 
-cv::Rect VisibleRect(const BoxLabel& box) {
-  const PixelBox& v = box.visible_box;
-  return {v.x_min, v.y_min, v.x_max - v.x_min, v.y_max - v.y_min};
-}
-
 // The label most common on the ring of pixels around the piece `rect` of `pieces` (value i) holds,
 // other than `id`; 0 (none) when the ring holds nothing else.
 uint16_t SurroundingLabel(const cv::Mat& instance, const cv::Mat& pieces, int i,
@@ -51,7 +46,7 @@ uint16_t SurroundingLabel(const cv::Mat& instance, const cv::Mat& pieces, int i,
 // Drops one object's specks (inside its visible box); returns the pixels changed. `grown` gets,
 // per other object that took a speck, the image rectangle the speck was in.
 long long DropObjectSpecks(const IslandOptions& options, cv::Mat* instance, BoxLabel* box,
-                           std::map<uint16_t, cv::Rect>* grown) {
+                           ChangedRects* grown) {
   const uint16_t id = static_cast<uint16_t>(box->instance + 1);
   const cv::Rect window = VisibleRect(*box) & cv::Rect(0, 0, instance->cols, instance->rows);
   if (window.empty()) return 0;
@@ -75,11 +70,7 @@ long long DropObjectSpecks(const IslandOptions& options, cv::Mat* instance, BoxL
     const uint16_t fill = SurroundingLabel(labels, pieces, i, rect, id);
     labels(rect).setTo(fill, pieces(rect) == i);
     changed += area;
-    if (fill != 0) {
-      const cv::Rect in_image = rect + window.tl();
-      auto [it, added] = grown->emplace(fill, in_image);
-      if (!added) it->second |= in_image;
-    }
+    if (fill != 0) AddChanged(fill, rect + window.tl(), grown);
   }
   if (changed > 0) RecountVisible(*instance, window, id, box);
   return changed;
@@ -91,14 +82,10 @@ long long DropSpecks(const IslandOptions& options, FrameLabels* labels) {
   options.Validate();
   if (options.min_pixels == 0) return 0;
   long long changed = 0;
-  std::map<uint16_t, cv::Rect> grown;
+  ChangedRects grown;
   for (BoxLabel& box : labels->boxes)
     changed += DropObjectSpecks(options, &labels->instance, &box, &grown);
-  for (BoxLabel& box : labels->boxes) {
-    const auto it = grown.find(static_cast<uint16_t>(box.instance + 1));
-    if (it == grown.end()) continue;
-    RecountVisible(labels->instance, it->second | VisibleRect(box), it->first, &box);
-  }
+  RecountChanged(grown, labels);
   return changed;
 }
 
