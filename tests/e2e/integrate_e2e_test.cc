@@ -265,11 +265,18 @@ TEST_F(IntegrateAccuracyE2E, SceneWithoutPosesIsTracked) {
 TEST_F(IntegrateE2E, ReintegrationReplacesSceneFolderAtomically) {
   const fs::path scene = ImportTiny("re");
   ASSERT_EQ(RunCli({"integrate", scene.string(), "-q"}).exit_code, 0);
+  const nlohmann::json first = ReadJson(scene / "scene" / "integrate_report.json");
+  EXPECT_DOUBLE_EQ(first["fusion"]["behind_m"].get<double>(),
+                   first["fusion"]["truncation_m"].get<double>());  // the default band
   testing::WriteText(scene / "scene" / "stale.txt", "old");
-  ASSERT_EQ(RunCli({"integrate", scene.string(), "-q", "--voxel-size", "0.02"}).exit_code, 0);
+  ASSERT_EQ(RunCli({"integrate", scene.string(), "-q", "--voxel-size", "0.02", "--behind", "2"})
+                .exit_code,
+            0);
   EXPECT_FALSE(fs::exists(scene / "scene" / "stale.txt"));
   const nlohmann::json report = ReadJson(scene / "scene" / "integrate_report.json");
   EXPECT_DOUBLE_EQ(report["fusion"]["voxel_size_m"].get<double>(), 0.02);
+  EXPECT_DOUBLE_EQ(report["fusion"]["truncation_m"].get<double>(), 0.08);
+  EXPECT_DOUBLE_EQ(report["fusion"]["behind_m"].get<double>(), 0.04);
 }
 
 TEST_F(IntegrateE2E, FrameWithEmptyDepthIsSkippedAndCounted) {
@@ -330,6 +337,9 @@ TEST_F(IntegrateE2E, BadInputGivesOneLineAndNoSceneFolder) {
     // A nested field of the core's options (mapping.keyframe_translation_m) named by its flag.
     ExpectBadInput(scene, "--keyframe-distance", "expected", {"--keyframe-distance", "-1"});
     ExpectBadInput(scene, "--poses", "expected auto", {"--poses", "magic"});
+    // Behind the surface: 0 (the truncation) or 1 voxel up to the truncation.
+    ExpectBadInput(scene, "--behind", "expected", {"--behind", "0.5"});
+    ExpectBadInput(scene, "--behind", "expected", {"--behind", "5", "--truncation", "4"});
   }
   {
     const fs::path scene = ImportTiny("nopose", {"--no-poses"});

@@ -14,6 +14,24 @@
 namespace scenelabel::cli {
 namespace fs = std::filesystem;
 
+namespace {
+
+// The TSDF's own options: truncation, the band behind the surface, the depth range.
+void AddFusionOptions(CLI::App* cmd, TsdfOptions* tsdf) {
+  cmd->add_option("--truncation", tsdf->truncation_voxels, "TSDF truncation, voxels")
+      ->capture_default_str();
+  cmd->add_option("--behind", tsdf->behind_voxels,
+                  "How far behind the surface a depth pixel updates the TSDF, voxels (0: the "
+                  "truncation)")
+      ->capture_default_str();
+  cmd->add_option("--max-depth", tsdf->max_depth, "Ignore depth beyond this, metres")
+      ->capture_default_str();
+  cmd->add_option("--min-depth", tsdf->min_depth, "Ignore depth nearer than this, metres")
+      ->capture_default_str();
+}
+
+}  // namespace
+
 void AddIntegrateCommand(CLI::App& app) {
   struct Args {
     std::vector<std::string> paths;
@@ -43,12 +61,7 @@ void AddIntegrateCommand(CLI::App& app) {
   CLI::Option* voxel = cmd->add_option(
       "--voxel-size", o.tsdf.voxel_size,
       "TSDF voxel size, metres (default: 0.5 % of the median depth, clamped to 0.003..0.01)");
-  cmd->add_option("--truncation", o.tsdf.truncation_voxels, "TSDF truncation, voxels")
-      ->capture_default_str();
-  cmd->add_option("--max-depth", o.tsdf.max_depth, "Ignore depth beyond this, metres")
-      ->capture_default_str();
-  cmd->add_option("--min-depth", o.tsdf.min_depth, "Ignore depth nearer than this, metres")
-      ->capture_default_str();
+  AddFusionOptions(cmd, &o.tsdf);
   cmd->add_option("--confidence", o.frames.confidence_threshold,
                   "Zero depth where confidence is below this (0, 1, 2), when the scene has "
                   "confidence maps")
@@ -73,6 +86,7 @@ void AddIntegrateCommand(CLI::App& app) {
     options.mapping.loop_closure = !args->no_loops;
     ValidateOptions(options, {{"tsdf.voxel_size", "--voxel-size"},
                               {"tsdf.truncation_voxels", "--truncation"},
+                              {"tsdf.behind_voxels", "--behind"},
                               {"tsdf.max_depth", "--max-depth"},
                               {"tsdf.min_depth", "--min-depth"},
                               {"frames.confidence_threshold", "--confidence"},
