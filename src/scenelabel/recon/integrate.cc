@@ -294,9 +294,7 @@ nlohmann::json FusionReport(const SceneFrames& frames, const IntegrateOptions& o
       {"voxel_size_from", voxel_source},
       {"edge_filter", EdgeFilterName(options.frames.edge_filter)},
       {"truncation_m", options.tsdf.voxel_size * options.tsdf.truncation_voxels},
-      {"behind_m",
-       options.tsdf.voxel_size * (options.tsdf.behind_voxels > 0 ? options.tsdf.behind_voxels
-                                                                 : options.tsdf.truncation_voxels)},
+      {"behind_m", options.tsdf.voxel_size * options.tsdf.BehindVoxels()},
       {"max_depth_m", options.tsdf.max_depth},
       {"min_weight", options.min_weight},
       {"confidence_threshold", frames.has_confidence() ? options.frames.confidence_threshold : -1},

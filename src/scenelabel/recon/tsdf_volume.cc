@@ -206,10 +206,7 @@ void TsdfVolume::UpdateBlock(const Frame& frame, Block* block) const {
   const Eigen::Matrix3d Rc = frame.camera_from_world.rotation.toRotationMatrix();
   const Eigen::Vector3d tc = frame.camera_from_world.translation;
   const float inv_trunc = static_cast<float>(1.0 / frame.truncation);
-  const float min_value =
-      options_.behind_voxels > 0
-          ? static_cast<float>(-options_.behind_voxels / options_.truncation_voxels)
-          : -1.0f;
+  const float min_value = static_cast<float>(-options_.BehindVoxels() / options_.truncation_voxels);
   const float max_weight = options_.max_weight;
   const bool has_color = !frame.color_bgr.empty();
   const Eigen::Vector3d origin = block->coord.cast<double>() * (voxel * kBlockSize);

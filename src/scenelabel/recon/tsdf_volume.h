@@ -33,6 +33,8 @@ struct TsdfOptions {
   Eigen::AlignedBox3d bounds;
 
   void Validate() const;  // throws OptionError naming the field
+  // The band behind the surface in voxels, with 0 resolved to the truncation.
+  double BehindVoxels() const { return behind_voxels > 0 ? behind_voxels : truncation_voxels; }
 };
 
 // Whether `behind` is a valid TsdfOptions::behind_voxels for the truncation (both in voxels): 0,
