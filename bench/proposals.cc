@@ -3,11 +3,13 @@
 // (greedily, best 3D IoU first, at 3D IoU >= 0.5). Recall: matched objects over objects. A proposal
 // that matches none of them but overlaps furniture the benchmark placed
 // (ground_truth/distractors.json, 3D IoU >= 0.3) is counted apart; any other unmatched proposal is
-// a false positive, and precision is matched over matched + false positives. Class: the share of
+// a false positive, and precision is matched over matched + false positives. A round object's true
+// box (truth_boxes.h) is matched at each proposal's yaw. Class: the share of
 // matched proposals whose class is the object's. Usage: proposals <scene>...
 #include "scenelabel/segment/proposals.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "scenelabel/io/annotations.h"
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/studio/scene_fit.h"
+#include "truth_boxes.h"
 
 using namespace scenelabel;
 namespace fs = std::filesystem;
@@ -35,10 +38,14 @@ struct Counts {
 
 Counts EvaluateScene(const fs::path& scene) {
   const SceneLayout layout(scene);
-  const SceneProposals found = ProposeForScene(scene, ProposalOptions());
+  ProposalOptions options;
+  if (const char* e = std::getenv("FIT_SIDE_YAW"))
+    options.fit.side_yaw_min_agreement = std::atof(e);
+  const SceneProposals found = ProposeForScene(scene, options);
   const std::vector<ProposalAnnotation>& proposals = found.proposals;
   const Eigen::Vector3d& up = found.up;
-  const Annotations truth = ReadAnnotations(layout.GroundTruth().Boxes());
+  const TruthBoxes truth_boxes = ReadTruthBoxes(layout.GroundTruth().Boxes());
+  const Annotations& truth = truth_boxes.annotations;
   const fs::path distractor_file = layout.GroundTruth().Distractors();
   const Annotations furniture =
       fs::exists(distractor_file) ? ReadAnnotations(distractor_file) : Annotations();
@@ -53,7 +60,9 @@ Counts EvaluateScene(const fs::path& scene) {
     for (size_t o = 0; o < truth.boxes.size(); ++o)
       for (size_t p = 0; p < proposals.size(); ++p) {
         if (object_taken[o] || proposal_taken[p]) continue;
-        const double iou = UprightBoxIou(proposals[p].box.box, truth.boxes[o].box, up);
+        const OrientedBox& box = proposals[p].box.box;
+        const double iou =
+            UprightBoxIou(box, TruthFor(box, truth.boxes[o].box, truth_boxes.round[o]), up);
         if (iou >= best) {
           best = iou;
           bo = static_cast<int>(o);

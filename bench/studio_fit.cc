@@ -2,8 +2,9 @@
 // from a camera position of the capture that sees the object, aimed at the middle of its true
 // box, or its upper middle with --upper), and the 3D IoU of the fitted box against the true box,
 // for three fits: the region growing of FitBoxAtHit, the scene segment at the default level
-// (FitSegment) and the segment with the class's size from metadata.json as a prior. Prints a
-// Markdown table per object class. Usage: studio_fit [--upper] <scene>...
+// (FitSegment) and the segment with the class's size from metadata.json as a prior; the last also
+// with round objects (truth_boxes.h) scored at the fit's yaw. Prints a Markdown table per object
+// class. Usage: studio_fit [--upper] <scene>...
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +18,7 @@
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/segment/segment_fit.h"
 #include "scenelabel/studio/box_tools.h"
+#include "truth_boxes.h"
 
 using namespace scenelabel;
 namespace fs = std::filesystem;
@@ -24,7 +26,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Scores {
-  std::vector<double> click, segment, prior, any, any_class;
+  std::vector<double> click, segment, prior, prior_any_yaw, any, any_class;
 };
 
 double Mean(const std::vector<double>& v) {
@@ -61,11 +63,13 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
   const SurfaceGraph graph = BuildSurfaceGraph(mesh);
   const SceneSegments segments = SegmentScene(graph);
   const ScenePicker picker(mesh);
-  const Annotations truth = ReadAnnotations(layout.GroundTruth().Boxes());
+  const TruthBoxes truth_boxes = ReadTruthBoxes(layout.GroundTruth().Boxes());
+  const Annotations& truth = truth_boxes.annotations;
   const DatasetMetadata metadata = ReadMetadata(layout.FindMetadata());
   const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
-  for (const BoxAnnotation& object : truth.boxes) {
+  for (size_t k = 0; k < truth.boxes.size(); ++k) {
+    const BoxAnnotation& object = truth.boxes[k];
     const OrientedBox& t = object.box;
     const Eigen::Vector3d aim =
         t.center + t.rotation * Eigen::Vector3d(0, upper ? 0.25 * t.dimensions.y() : 0.0, 0);
@@ -74,7 +78,7 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
     // The capture's camera that sees the aim point first (nothing else in between); where none
     // does (the middle of a scooter's box is air), the nearest point of a grid over the box that
     // one does: the user clicks on the object, near its middle.
-    double click = 0, segment = 0, with_prior = 0, any_iou = 0, any_class = 0;
+    double click = 0, segment = 0, with_prior = 0, prior_any_yaw = 0, any_iou = 0, any_class = 0;
     std::optional<SurfaceHit> hit;
     for (const Eigen::Vector3d& offset : AimOffsets()) {
       const Eigen::Vector3d point = aim + t.rotation * offset.cwiseProduct(t.dimensions);
@@ -93,6 +97,7 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
       click = fit ? BoxIou3d(fit->box, t) : 0.0;
       SegmentFitOptions fo;
       if (const char* e = std::getenv("FIT_LEVEL")) fo.level = std::atof(e);
+      if (const char* e = std::getenv("FIT_SIDE_YAW")) fo.side_yaw_min_agreement = std::atof(e);
       if (const char* e = std::getenv("FIT_MAX_LEVEL")) fo.max_level = std::atof(e);
       if (const char* e = std::getenv("FIT_LEVEL_WEIGHT")) fo.level_weight = std::atof(e);
       if (const char* e = std::getenv("FIT_UNSEEN_FILL")) fo.unseen_fill = std::atof(e);
@@ -103,6 +108,7 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
       segment = seg ? BoxIou3d(seg->box, t) : 0.0;
       const auto pri = FitSegment(graph, segments, hit->triangle, up, c ? &prior : nullptr, fo);
       with_prior = pri ? BoxIou3d(pri->box, t) : 0.0;
+      prior_any_yaw = pri ? BoxIou3d(pri->box, TruthFor(pri->box, t, truth_boxes.round[k])) : 0.0;
       std::vector<Eigen::Vector3d> sizes;
       for (const ClassInfo& ci : metadata.classes) sizes.push_back(ci.size);
       int guessed = -1;
@@ -123,6 +129,7 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
     s.click.push_back(click);
     s.segment.push_back(segment);
     s.prior.push_back(with_prior);
+    s.prior_any_yaw.push_back(prior_any_yaw);
     s.any.push_back(any_iou);
     s.any_class.push_back(any_class);
     std::fprintf(stderr, "%s %s: %.3f %.3f %.3f\n", scene.filename().c_str(),
@@ -148,21 +155,24 @@ int main(int argc, char** argv) {
   std::map<std::string, Scores> by_class;
   for (const fs::path& scene : scenes) FitScene(scene, upper, &by_class);
   std::printf(
-      "| object class | objects | region growing | segment | segment + class size | segment + "
-      "best class size (class right) |\n"
-      "|---|---|---|---|---|---|\n");
+      "| object class | objects | region growing | segment | segment + class size | the same, "
+      "round objects at any yaw | segment + best class size (class right) |\n"
+      "|---|---|---|---|---|---|---|\n");
   Scores all;
   for (const auto& [name, s] : by_class) {
-    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f (%.2f) |\n", name.c_str(), s.click.size(),
-                Mean(s.click), Mean(s.segment), Mean(s.prior), Mean(s.any), Mean(s.any_class));
+    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f (%.2f) |\n", name.c_str(),
+                s.click.size(), Mean(s.click), Mean(s.segment), Mean(s.prior),
+                Mean(s.prior_any_yaw), Mean(s.any), Mean(s.any_class));
     all.click.insert(all.click.end(), s.click.begin(), s.click.end());
     all.segment.insert(all.segment.end(), s.segment.begin(), s.segment.end());
     all.prior.insert(all.prior.end(), s.prior.begin(), s.prior.end());
+    all.prior_any_yaw.insert(all.prior_any_yaw.end(), s.prior_any_yaw.begin(),
+                             s.prior_any_yaw.end());
     all.any.insert(all.any.end(), s.any.begin(), s.any.end());
     all.any_class.insert(all.any_class.end(), s.any_class.begin(), s.any_class.end());
   }
-  std::printf("| **all** | %zu | %.3f | %.3f | %.3f | %.3f (%.2f) |\n", all.click.size(),
-              Mean(all.click), Mean(all.segment), Mean(all.prior), Mean(all.any),
-              Mean(all.any_class));
+  std::printf("| **all** | %zu | %.3f | %.3f | %.3f | %.3f | %.3f (%.2f) |\n", all.click.size(),
+              Mean(all.click), Mean(all.segment), Mean(all.prior), Mean(all.prior_any_yaw),
+              Mean(all.any), Mean(all.any_class));
   return 0;
 }

@@ -15,6 +15,12 @@
 
 namespace scenelabel {
 
+inline SegmentFitOptions FootprintYawFit() {
+  SegmentFitOptions fit;
+  fit.side_yaw_min_agreement = 1.01;  // never
+  return fit;
+}
+
 struct ProposalOptions {
   std::vector<double> levels = {0.5, 1.0, 2.0, 4.0, 8.0};
   double min_area_m2 = 0.002;  // of a candidate's surface
@@ -23,7 +29,11 @@ struct ProposalOptions {
   double max_iou = 0.3;              // overlap with a kept proposal that drops a candidate
   double max_inside_fraction = 0.6;  // of the candidate's volume inside a kept one
   double min_score = 0.15;
-  SegmentFitOptions fit;
+  // Each candidate boxed as the fit boxes it, but with the footprint's minimum-area yaw: the
+  // yaw of the side faces lifted the fit's 3D IoU on the test seeds (0.710 -> 0.752) and cost the
+  // proposals precision there (0.70 -> 0.58, more candidates clearing the score), see
+  // docs/benchmarks.md.
+  SegmentFitOptions fit = FootprintYawFit();
 
   void Validate() const;  // throws OptionError naming the field
 };

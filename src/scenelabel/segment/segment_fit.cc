@@ -28,6 +28,7 @@ class UprightExtent {
       heights_.push_back(static_cast<float>(h));
       normal_sum_ += g_.area[t] * g_.normal[t].cast<double>();
       if (g_.normal[t].cast<double>().dot(up_) > 0.8) top_area_ += g_.area[t];
+      AddSideNormal(g_.normal[t].cast<double>(), g_.area[t]);
       h_min_ = std::min(h_min_, h);
       h_max_ = std::max(h_max_, h);
       area_ += g_.area[t];
@@ -47,11 +48,12 @@ class UprightExtent {
   size_t size() const { return ground_.size(); }
 
   OrientedBox Box(bool* on_support) const {
-    const cv::RotatedRect all = cv::minAreaRect(ground_);
+    const std::optional<double> yaw = SideYaw();
+    const cv::RotatedRect all = Rect(ground_, yaw);
     const std::optional<double> support = SupportBelow(all.center.x * gx_ + all.center.y * gz_);
     *on_support = support.has_value();
     const double bottom = support ? std::min(*support, h_min_) : h_min_;
-    const cv::RotatedRect rect = Footprint(all, bottom);
+    const cv::RotatedRect rect = Footprint(all, bottom, yaw);
     const Eigen::Vector3d foot = rect.center.x * gx_ + rect.center.y * gz_;
     const double angle = rect.angle * M_PI / 180.0;
     OrientedBox box;
@@ -67,13 +69,14 @@ class UprightExtent {
   // Where a fused object meets its support the surface flares out over a few centimetres, which
   // would widen the box: the footprint is that of the points clear of the bottom, unless the low
   // points reach well beyond it (a real base, as under a lamp).
-  cv::RotatedRect Footprint(const cv::RotatedRect& all, double bottom) const {
+  cv::RotatedRect Footprint(const cv::RotatedRect& all, double bottom,
+                            const std::optional<double>& yaw) const {
     std::vector<cv::Point2f> high;
     const double clear = bottom + o_.footprint_clearance_m;
     for (size_t i = 0; i < ground_.size(); ++i)
       if (heights_[i] > clear) high.push_back(ground_[i]);
     if (high.size() < 30) return all;
-    const cv::RotatedRect top = cv::minAreaRect(high);
+    const cv::RotatedRect top = Rect(high, yaw);
     const float grow = 2 * static_cast<float>(o_.footprint_clearance_m);
     auto long_side = [](const cv::RotatedRect& r) { return std::max(r.size.width, r.size.height); };
     auto short_side = [](const cv::RotatedRect& r) {
@@ -81,6 +84,44 @@ class UprightExtent {
     };
     return long_side(all) - long_side(top) < grow && short_side(all) - short_side(top) < grow ? top
                                                                                               : all;
+  }
+
+  // The side faces' normals, folded onto a quarter turn (a box's four sides are one direction):
+  // each adds its area times its horizontal length squared at four times its angle in the ground
+  // plane.
+  void AddSideNormal(const Eigen::Vector3d& n, double area) {
+    const double x = gx_.dot(n), z = gz_.dot(n), horizontal = x * x + z * z;
+    if (horizontal < 0.25) return;  // within 60 degrees of up or down: not a side
+    const double a = 4 * std::atan2(z, x);
+    side_sum_ += area * horizontal * Eigen::Vector2d(std::cos(a), std::sin(a));
+    side_weight_ += area * horizontal;
+  }
+
+  // The yaw (radians in the ground plane, from gx towards gz) the sides face, when they agree:
+  // the resultant of the folded normals is at least side_yaw_min_agreement of their weight. A
+  // round object's sides face every way and give none; then the footprint's minimum-area
+  // rectangle sets the yaw.
+  std::optional<double> SideYaw() const {
+    const double agreement = side_weight_ > 0 ? side_sum_.norm() / side_weight_ : 0.0;
+    if (agreement < o_.side_yaw_min_agreement) return std::nullopt;
+    return std::atan2(side_sum_.y(), side_sum_.x()) / 4;
+  }
+
+  // The ground-plane rectangle of `points`: at `yaw` when given, else of minimum area.
+  static cv::RotatedRect Rect(const std::vector<cv::Point2f>& points,
+                              const std::optional<double>& yaw) {
+    if (!yaw || points.empty()) return cv::minAreaRect(points);
+    const double c = std::cos(*yaw), s = std::sin(*yaw);
+    double u0 = 1e18, u1 = -1e18, v0 = 1e18, v1 = -1e18;
+    for (const cv::Point2f& p : points) {
+      const double u = c * p.x + s * p.y, v = -s * p.x + c * p.y;
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+    const double cu = (u0 + u1) / 2, cv = (v0 + v1) / 2;
+    return cv::RotatedRect(
+        cv::Point2f(static_cast<float>(c * cu - s * cv), static_cast<float>(s * cu + c * cv)),
+        cv::Size2f(static_cast<float>(u1 - u0), static_cast<float>(v1 - v0)),
+        static_cast<float>(*yaw * 180.0 / M_PI));
   }
 
   // The height (along up) of the highest near-horizontal support plane just below the lowest
@@ -108,6 +149,8 @@ class UprightExtent {
   std::vector<float> heights_;
   double h_min_ = 1e18, h_max_ = -1e18, area_ = 0, top_area_ = 0;
   Eigen::Vector3d normal_sum_ = Eigen::Vector3d::Zero();
+  Eigen::Vector2d side_sum_ = Eigen::Vector2d::Zero();
+  double side_weight_ = 0;
 };
 
 // An object seen from one side only (a bottle's front half) has a footprint too shallow along
@@ -259,6 +302,8 @@ void SegmentFitOptions::Validate() const {
     throw OptionError("stack_margin_m", "metres in 0..1");
   if (!(stack_min_inside >= 0 && stack_min_inside <= 1))
     throw OptionError("stack_min_inside", "a fraction in 0..1");
+  if (!(side_yaw_min_agreement >= 0 && side_yaw_min_agreement <= 1.01))
+    throw OptionError("side_yaw_min_agreement", "a fraction in 0..1 (above 1: never)");
   if (!(support_normal_deg > 0 && support_normal_deg < 90))
     throw OptionError("support_normal_deg", "degrees in (0, 90)");
 }

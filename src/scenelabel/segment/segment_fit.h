@@ -1,8 +1,9 @@
 // A tight upright box around the scene segment under a triangle (scene_segments.h): what the
 // studio's Shift+click and `scenelabel fit` do. The segment is the triangle's ancestor at a fixed
 // merge level, or, given the class's size (metadata.json) as a soft prior, the ancestor whose box
-// matches that size best, a level's cost added. Its box is the minimum-area rectangle of its
-// surface in the ground plane (with the parts under it in its column), from the support it stands
+// matches that size best, a level's cost added. Its box is the rectangle of its surface in the
+// ground plane (with the parts under it in its column) at the yaw its side faces agree on, or the
+// minimum-area one where they do not (a round object), from the support it stands
 // on (the base the cameras never see, and the strip of the object within the support's tolerance)
 // up to its top.
 #pragma once
@@ -26,6 +27,10 @@ struct SegmentFitOptions {
   // The footprint ignores the surface this close above the bottom (where the fusion flares it
   // out into the support), unless that surface reaches far beyond the rest.
   double footprint_clearance_m = 0.03;
+  // The box's yaw is the one its side faces agree on (normals folded onto a quarter turn, their
+  // resultant at least this fraction of their weight; 1.01 never), else the footprint's
+  // minimum-area rectangle's.
+  double side_yaw_min_agreement = 0.15;
   // With a prior: an object seen from one side only (the mean of its surface normals leans at
   // least unseen_min_bias along a horizontal box axis) and less than unseen_max_ratio of the
   // prior's extent along that axis grows by unseen_fill of the difference, on the unseen side.

@@ -463,6 +463,75 @@ TEST(SegmentFit, AnObjectSeenFromOneSideGrowsTowardsThePriorOnItsUnseenSide) {
   EXPECT_NEAR(filled->box.center.z() - plain->box.center.z(), 0.0125, 0.005);
 }
 
+// A floor (1.2 x 1.2 m) and what a low camera at one corner sees of a cabinet 40 x 25 cm, 30 cm
+// tall: two of its walls, meeting at a rounded edge (radius 6 cm), in its own frame along x and
+// z from the corner at the origin. The footprint is an L whose minimum-area rectangle lies along
+// the L's diagonal; the walls face along the cabinet's sides. The whole scene turned by `yaw`.
+Mesh TwoWallsOfACabinet(double yaw) {
+  auto colour = [](float, float) { return Eigen::Vector3f(0.5f, 0.5f, 0.5f); };
+  Mesh mesh =
+      HeightField([](float, float) { return 0.0f; }, colour, -0.6f, 0.6f, -0.6f, 0.6f, 0.02f);
+  std::vector<Eigen::Vector2f> path;  // the walls' foot, (x, z), 1 cm apart
+  const float r = 0.06f;
+  for (float x = 0.4f; x > r; x -= 0.01f) path.emplace_back(x, 0.0f);
+  for (int k = 0; k <= 9; ++k) {
+    const float a = static_cast<float>(M_PI / 2 * k / 9);
+    path.emplace_back(r - r * std::sin(a), r - r * std::cos(a));
+  }
+  for (float z = r + 0.01f; z <= 0.25f; z += 0.01f) path.emplace_back(0.0f, z);
+  const int first = static_cast<int>(mesh.vertices.size()), rows = 30;
+  for (const Eigen::Vector2f& p : path)
+    for (int h = 0; h <= rows; ++h) {
+      mesh.vertices.emplace_back(p.x(), 0.01f * static_cast<float>(h), p.y());
+      mesh.colors.push_back(Eigen::Vector3f(0.7f, 0.3f, 0.2f));
+    }
+  for (size_t i = 0; i + 1 < path.size(); ++i)
+    for (int h = 0; h < rows; ++h) {
+      const int a = first + static_cast<int>(i) * (rows + 1) + h, b = a + rows + 1;
+      mesh.triangles.emplace_back(a, b, a + 1);
+      mesh.triangles.emplace_back(a + 1, b, b + 1);
+    }
+  const Eigen::Matrix3f turn =
+      Eigen::AngleAxisf(static_cast<float>(yaw), Eigen::Vector3f::UnitY()).toRotationMatrix();
+  for (Eigen::Vector3f& v : mesh.vertices) v = turn * v;
+  mesh.ComputeVertexNormals();
+  return mesh;
+}
+
+// The angle (degrees, 0..45) between two upright boxes' x axes, a quarter turn being no turn.
+double YawApart(const OrientedBox& a, const OrientedBox& b) {
+  const Eigen::Vector3d xa = a.rotation * Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d xb = b.rotation * Eigen::Vector3d::UnitX();
+  double d = std::fmod(
+      std::abs(std::atan2(xa.z(), xa.x()) - std::atan2(xb.z(), xb.x())) * 180 / M_PI, 90.0);
+  return std::min(d, 90.0 - d);
+}
+
+TEST(SegmentFit, TheSidesSetTheYawWhereTheFootprintsRectangleWouldLean) {
+  const double yaw = 30 * M_PI / 180;
+  const Mesh mesh = TwoWallsOfACabinet(yaw);
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const SceneSegments s = SegmentScene(g);
+  int wall = -1;  // a triangle of the long wall at mid-height
+  const Eigen::Vector3f mid = Eigen::AngleAxisf(static_cast<float>(yaw), Eigen::Vector3f::UnitY()) *
+                              Eigen::Vector3f(0.25f, 0.15f, 0.0f);
+  for (int t = 0; t < g.size() && wall < 0; ++t)
+    if ((g.centroid[t] - mid).norm() < 0.01f) wall = t;
+  ASSERT_GE(wall, 0);
+  OrientedBox truth;
+  truth.rotation = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY());
+  truth.dimensions = Eigen::Vector3d(0.4, 0.3, 0.25);  // what the two walls span
+  truth.center = truth.rotation * Eigen::Vector3d(0.2, 0.15, 0.125);
+  SegmentFitOptions by_footprint;
+  by_footprint.side_yaw_min_agreement = 1.01;
+  const auto sides = FitSegment(g, s, wall, Eigen::Vector3d::UnitY(), nullptr);
+  const auto footprint = FitSegment(g, s, wall, Eigen::Vector3d::UnitY(), nullptr, by_footprint);
+  ASSERT_TRUE(sides && footprint);
+  EXPECT_LT(YawApart(sides->box, truth), 2.0);
+  EXPECT_GT(YawApart(footprint->box, truth), 5.0);  // what the sides are there for
+  EXPECT_GT(UprightBoxIou(sides->box, truth, Eigen::Vector3d::UnitY()), 0.85);
+}
+
 TEST(Proposals, TwoTouchingBlocksGetOneBoxEachWithTheClassOfTheirSize) {
   const Mesh mesh = TwoTouchingBlocks();
   const SurfaceGraph g = BuildSurfaceGraph(mesh);

@@ -191,6 +191,7 @@ SynthModel FoodItem(Draw& d) {
     m.flat_top = true;
   } else if (roll < 0.75f) {  // a can
     m.variant = "can";
+    m.round = true;
     const float r = d(0.028f, 0.04f), h = d(0.07f, 0.1f);
     m.parts.push_back(
         {MakeLathe({{r * 0.9f, 0}, {r, 0.006f}, {r, h - 0.006f}, {r * 0.9f, h}}, 28), label});
@@ -207,6 +208,7 @@ SynthModel FoodItem(Draw& d) {
 SynthModel Pole(Draw& d) {
   SynthModel m;
   m.variant = "pole";
+  m.round = true;
   const float rb = d(0.1f, 0.15f), base_h = d(0.015f, 0.03f), rp = d(0.0075f, 0.02f);
   const float height = d(0.8f, 1.5f);
   const Material metal = Paint(Near(d, {0.5f, 0.5f, 0.52f}, 0.3f), 0.7f, 1, 25);
@@ -222,6 +224,7 @@ SynthModel ThinPole(float diameter, float height, std::mt19937_64& rng) {
   Draw d(rng);
   SynthModel m;
   m.variant = "thin pole";
+  m.round = true;
   const Material metal = Paint(Near(d, {0.5f, 0.5f, 0.52f}, 0.3f), 0.7f, 1, 25);
   m.parts.push_back({MakeLathe({{diameter / 2, 0}, {diameter / 2, height}}, 16), metal});
   FinishModel(&m);
@@ -233,6 +236,7 @@ namespace {
 SynthModel Bottle(Draw& d) {
   SynthModel m;
   m.variant = "bottle";
+  m.round = true;
   const float r = d(0.03f, 0.045f), h = d(0.15f, 0.24f), rn = d(0.011f, 0.015f);
   const float neck = d(0.04f, 0.08f);
   const Material glass = Paint(Near(d, {0.3f, 0.55f, 0.35f}, 0.25f), 0.6f, 1, d(15, 40));
@@ -314,6 +318,7 @@ SynthModel OpenContainer(Draw& d) {
 SynthModel Bin(Draw& d) {
   SynthModel m;
   m.variant = "bin";
+  m.round = true;
   const float r = d(0.13f, 0.18f), h = d(0.3f, 0.4f);
   m.parts.push_back({MakeLathe({{0.85f * r, 0}, {r, h}}, 32),
                      Paint(Near(d, {0.3f, 0.4f, 0.5f}, 0.2f), 0.7f, 1, 20)});

@@ -42,6 +42,9 @@ struct SynthModel {
   Eigen::Vector3f size = Eigen::Vector3f::Zero();  // the tight box's full extents
   std::string variant;                             // "a-frame", "can", "table" ...
   bool flat_top = false;  // its top face (at size.y) can carry another object
+  // A solid of revolution about its up axis (a pole, a bottle, a can): every yaw of its box is
+  // equally tight, so the true box's yaw carries no information.
+  bool round = false;
   // Levels something can stand on inside or on the model (tables: the top; shelves: each board;
   // open containers: the inner floor), with the half extents (x, z) of the free area there.
   std::vector<float> support_heights;

@@ -412,6 +412,7 @@ class ClutterBuilder {
       object.class_id = class_ids_[k];
       object.class_name = ClutterClassNames()[class_ids_[k]];
       object.true_box = BoxOf(models_[k], object_pose_[k]);
+      object.round = models_[k].round;
       world_.objects.push_back(object);
       AddSurfaces(models_[k], object_pose_[k], static_cast<int>(k) + 1);
     }

@@ -145,8 +145,10 @@ void WriteDistractors(const fs::path& path, const SynthWorld& world,
 void WriteTruthFiles(const fs::path& root, const SynthWorld& world, const Rigid3d& arkit_from_floor,
                      const SynthOptions& options) {
   Annotations truth, loose;
+  nlohmann::json round = nlohmann::json::array();
   std::mt19937_64 rng(options.seed * 31337 + 5);
   for (const SynthObject& object : world.objects) {
+    round.push_back(object.round);
     BoxAnnotation box;
     box.class_id = object.class_id;
     box.box = TransformBox(arkit_from_floor, object.true_box);
@@ -159,7 +161,9 @@ void WriteTruthFiles(const fs::path& root, const SynthWorld& world, const Rigid3
   }
   WriteAnnotations(root / "annotations.json", loose);
   WriteMetadata(root / "metadata.json", SynthMetadata(world, options.preset));
-  WriteJsonFile(CaptureGroundTruth(root).Boxes(), AnnotationsToJson(truth));
+  nlohmann::json truth_json = AnnotationsToJson(truth);
+  truth_json["round"] = round;
+  WriteJsonFile(CaptureGroundTruth(root).Boxes(), truth_json);
   if (options.preset == SynthPreset::kClutter)
     WriteDistractors(CaptureGroundTruth(root).Distractors(), world, arkit_from_floor);
   Mesh scene;

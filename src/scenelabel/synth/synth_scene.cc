@@ -176,6 +176,9 @@ SynthWorld BuildSynthWorld(const SynthWorldOptions& options) {
     object.true_box.rotation = floor_from_object.rotation;
     object.true_box.center = floor_from_object * Eigen::Vector3d(0, size.y() / 2, 0);
     object.true_box.dimensions = size.cast<double>();
+    // The bottle and the pole are lathes, the stool's seat a disc its legs stay under: any yaw of
+    // their box is as tight.
+    object.round = class_id == 1 || class_id == 2 || class_id == 4;
     world.objects.push_back(object);
     world.surfaces.push_back({mesh, RandomMaterial(rng), k + 1});
   }

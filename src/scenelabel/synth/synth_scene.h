@@ -31,6 +31,7 @@ struct SynthObject {
   std::string class_name;
   int class_id = 0;
   OrientedBox true_box;  // tight box in the floor frame, gravity-aligned
+  bool round = false;    // a solid of revolution about up: true_box's yaw is arbitrary
 };
 
 // Where the camera walks: an arc around `center` (floor frame x, z), looking at objects around

@@ -42,6 +42,8 @@ TEST(SynthWorld, OneObjectPerClassInsideItsTrueBox) {
   ASSERT_EQ(world.objects.size(), 5u);
   for (size_t k = 0; k < world.objects.size(); ++k) {
     EXPECT_EQ(world.objects[k].class_id, static_cast<int>(k));
+    // box, bottle, pole, pouf, stool: the bottle, the pole and the stool's disc are round.
+    EXPECT_EQ(world.objects[k].round, k == 1 || k == 2 || k == 4) << k;
     const SynthSurface* surface = nullptr;
     for (const SynthSurface& s : world.surfaces) {
       if (s.instance == static_cast<int>(k) + 1) surface = &s;
@@ -133,6 +135,7 @@ TEST(ClutterWorld, TheThinPoleStandsAloneAndIsSeenFromOneAndAHalfMetres) {
   EXPECT_LE(size.x(), 0.0151);  // a 16-gon of 1.5 cm diameter
   EXPECT_GE(size.x(), 0.0147);
   EXPECT_NEAR(world.objects[0].true_box.center.y(), 0.5, 1e-4);  // standing on the floor
+  EXPECT_TRUE(world.objects[0].round);  // a solid of revolution: its box's yaw is arbitrary
   EXPECT_TRUE(world.distractors.empty());
   EXPECT_FLOAT_EQ(world.view.radius, 1.5f);
   EXPECT_EQ(FindClutterMode("thin-pole"), ClutterMode::kThinPole);
@@ -145,7 +148,12 @@ TEST(ClutterWorld, EightSeedsShowAllEightCategoriesAndCycleThroughTheModes) {
     ClutterWorldOptions options;
     options.seed = seed;
     const SynthWorld world = BuildClutterWorld(options);
-    for (const SynthObject& o : world.objects) classes.insert(o.class_id);
+    for (const SynthObject& o : world.objects) {
+      classes.insert(o.class_id);
+      if (o.class_id == kPole || o.class_id == kBottle) EXPECT_TRUE(o.round) << o.class_name;
+      if (o.class_id != kPole && o.class_id != kBottle && o.class_id != kFoodItem)
+        EXPECT_FALSE(o.round) << o.class_name;  // food items: cans are round, packets not
+    }
     layouts.insert(world.layout);
   }
   EXPECT_EQ(classes.size(), static_cast<size_t>(kNumClutterClasses));
@@ -347,6 +355,8 @@ TEST(Synth, ClutterCapturesHaveLooseBoxesAsPeopleDrawThemAndTheirFurniture) {
     EXPECT_GE(bottom_shift, -0.01 - 1e-9);
     EXPECT_LE(bottom_shift, 0.01 + 1e-9);
   }
+  const nlohmann::json truth = ReadJsonFile(dir / "a" / "ground_truth" / "boxes.json");
+  ASSERT_EQ(truth["round"].size(), tight.boxes.size());  // one flag per box
   const nlohmann::json distractors = ReadJsonFile(dir / "a" / "ground_truth" / "distractors.json");
   EXPECT_EQ(distractors["names"].size(), distractors["bounding_boxes"].size());
   EXPECT_EQ(distractors["names"][0], "table");  // seed 3 sets a table
