@@ -36,11 +36,41 @@ struct Counts {
   }
 };
 
+// PROPOSALS_DEBUG: each object no proposal matched, with the proposal nearest it (best IoU).
+void PrintMisses(const fs::path& scene, const TruthBoxes& truth,
+                 const std::vector<ProposalAnnotation>& proposals,
+                 const std::vector<char>& object_taken, const Eigen::Vector3d& up) {
+  for (size_t o = 0; o < truth.annotations.boxes.size(); ++o) {
+    if (object_taken[o]) continue;
+    const OrientedBox& t = truth.annotations.boxes[o].box;
+    double best = 0;
+    int bp = -1;
+    for (size_t p = 0; p < proposals.size(); ++p) {
+      const OrientedBox& box = proposals[p].box.box;
+      const double iou = UprightBoxIou(box, TruthFor(box, t, truth.round[o]), up);
+      if (iou > best) best = iou, bp = static_cast<int>(p);
+    }
+    std::fprintf(stderr, "%s: class %d (%.3f %.3f %.3f) missed, nearest IoU %.2f", scene.c_str(),
+                 truth.annotations.boxes[o].class_id, t.dimensions.x(), t.dimensions.y(),
+                 t.dimensions.z(), best);
+    if (bp >= 0) {
+      const OrientedBox& b = proposals[bp].box.box;
+      std::fprintf(stderr, " (%.3f %.3f %.3f, score %.2f)", b.dimensions.x(), b.dimensions.y(),
+                   b.dimensions.z(), proposals[bp].score);
+    }
+    std::fprintf(stderr, "\n");
+  }
+}
+
 Counts EvaluateScene(const fs::path& scene) {
   const SceneLayout layout(scene);
   ProposalOptions options;
   if (const char* e = std::getenv("FIT_SIDE_YAW"))
     options.fit.side_yaw_min_agreement = std::atof(e);
+  if (const char* e = std::getenv("PROPOSALS_LEDGE")) options.ledge_margin_m = std::atof(e);
+  if (const char* e = std::getenv("PROPOSALS_LEDGE_COVER")) options.ledge_min_cover = std::atof(e);
+  if (const char* e = std::getenv("PROPOSALS_LEDGE_SCORE")) options.ledge_min_score = std::atof(e);
+  if (std::getenv("PROPOSALS_KEEP_ALL")) options.max_iou = options.max_inside_fraction = 1;
   const SceneProposals found = ProposeForScene(scene, options);
   const std::vector<ProposalAnnotation>& proposals = found.proposals;
   const Eigen::Vector3d& up = found.up;
@@ -74,12 +104,19 @@ Counts EvaluateScene(const fs::path& scene) {
     ++c.matched;
     if (proposals[bp].box.class_id == truth.boxes[bo].class_id) ++c.right_class;
   }
+  if (std::getenv("PROPOSALS_DEBUG")) PrintMisses(scene, truth_boxes, proposals, object_taken, up);
   for (size_t p = 0; p < proposals.size(); ++p) {
     if (proposal_taken[p]) continue;
     bool on_furniture = false;
     for (const BoxAnnotation& f : furniture.boxes)
       on_furniture = on_furniture || UprightBoxIou(proposals[p].box.box, f.box, up) >= 0.3;
     (on_furniture ? c.furniture : c.false_positives) += 1;
+    if (std::getenv("PROPOSALS_DEBUG") && !on_furniture) {
+      const OrientedBox& b = proposals[p].box.box;
+      std::fprintf(stderr, "%s: false positive (%.3f %.3f %.3f) at %.2f %.2f %.2f, score %.2f\n",
+                   scene.c_str(), b.dimensions.x(), b.dimensions.y(), b.dimensions.z(),
+                   b.center.x(), b.center.y(), b.center.z(), proposals[p].score);
+    }
   }
   return c;
 }

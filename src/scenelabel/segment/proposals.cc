@@ -117,6 +117,55 @@ std::vector<Proposal> SuppressOverlaps(std::vector<Proposal> all, const Eigen::V
   return kept;
 }
 
+// The up-facing triangles of the scene that are not support, where an object can stand.
+std::vector<int> LedgeTriangles(const SurfaceGraph& graph, const SceneSegments& segments,
+                                const Eigen::Vector3d& up, const SegmentFitOptions& fit) {
+  const double cos_max = std::cos(fit.support_normal_deg * M_PI / 180.0);
+  std::vector<int> out;
+  for (int t = 0; t < graph.size(); ++t)
+    if (segments.support[t] < 0 && graph.normal[t].cast<double>().dot(up) >= cos_max)
+      out.push_back(t);
+  return out;
+}
+
+// Whether the candidate `node` (boxed as `box`) stands on a ledge of another segment; if so, its
+// box reaches down to the ledge's median height.
+bool StandOnLedge(const SurfaceGraph& graph, const SceneSegments& segments, int node,
+                  const std::vector<int>& ledges, const Eigen::Vector3d& up,
+                  const ProposalOptions& o, OrientedBox* box) {
+  if (o.ledge_margin_m <= 0) return false;
+  const Eigen::Quaterniond inverse = box->rotation.conjugate();
+  const double half_x = box->dimensions.x() / 2 + o.ledge_margin_m;
+  const double half_z = box->dimensions.z() / 2 + o.ledge_margin_m;
+  const double bottom = up.dot(box->center) - box->dimensions.y() / 2;
+  std::vector<std::pair<double, double>> found;  // height, area
+  double area = 0;
+  for (const int t : ledges) {
+    const Eigen::Vector3d p = graph.centroid[t].cast<double>();
+    const double h = up.dot(p);
+    if (h < bottom - o.fit.base_gap_m || h > bottom + 0.01) continue;
+    const Eigen::Vector3d local = inverse * (p - box->center);
+    if (std::abs(local.x()) > half_x || std::abs(local.z()) > half_z) continue;
+    if (segments.NodeAt(t, segments.nodes[node].level) == node) continue;  // its own surface
+    found.emplace_back(h, graph.area[t]);
+    area += graph.area[t];
+  }
+  if (area < o.ledge_min_cover * box->dimensions.x() * box->dimensions.z()) return false;
+  std::sort(found.begin(), found.end());
+  double below = 0;
+  double height = found.front().first;
+  for (const auto& [h, a] : found)
+    if ((below += a) >= area / 2) {
+      height = h;
+      break;
+    }
+  if (height < bottom) {
+    box->dimensions.y() += bottom - height;
+    box->center -= up * ((bottom - height) / 2);
+  }
+  return true;
+}
+
 }  // namespace
 
 void ProposalOptions::Validate() const {
@@ -131,6 +180,12 @@ void ProposalOptions::Validate() const {
   if (!(max_inside_fraction >= 0 && max_inside_fraction <= 1))
     throw OptionError("max_inside_fraction", "a fraction in 0..1");
   if (!(min_score >= 0 && min_score <= 1)) throw OptionError("min_score", "a score in 0..1");
+  if (!(ledge_margin_m >= 0 && ledge_margin_m <= 1))
+    throw OptionError("ledge_margin_m", "metres in 0..1");
+  if (!(ledge_min_score >= 0 && ledge_min_score <= 1))
+    throw OptionError("ledge_min_score", "a score in 0..1");
+  if (!(ledge_min_cover >= 0 && ledge_min_cover <= 10))
+    throw OptionError("ledge_min_cover", "a fraction in 0..10");
   fit.Validate();
 }
 
@@ -140,10 +195,14 @@ std::vector<Proposal> ProposeObjects(const SurfaceGraph& graph, const SceneSegme
                                      const ProposalOptions& options) {
   options.Validate();
   std::vector<Proposal> all;
+  const std::vector<int> ledges = LedgeTriangles(graph, segments, up, options.fit);
   for (const int node : CandidateNodes(segments, options)) {
-    const SegmentFit fit = FitNode(graph, segments, node, up, options.fit);
+    SegmentFit fit = FitNode(graph, segments, node, up, options.fit);
     const double largest = fit.box.dimensions.maxCoeff();
-    if (!fit.on_support || largest < options.min_size_m || largest > options.max_size_m) continue;
+    if (largest < options.min_size_m || largest > options.max_size_m) continue;
+    const bool on_ledge =
+        !fit.on_support && StandOnLedge(graph, segments, node, ledges, up, options, &fit.box);
+    if (!fit.on_support && !on_ledge) continue;
     Proposal p;
     p.box = fit.box;
     p.node = node;
@@ -156,7 +215,7 @@ std::vector<Proposal> ProposeObjects(const SurfaceGraph& graph, const SceneSegme
       }
     }
     p.score = std::exp(-(mismatch + options.fit.level_weight * segments.nodes[node].level));
-    if (p.score >= options.min_score) all.push_back(p);
+    if (p.score >= (on_ledge ? options.ledge_min_score : options.min_score)) all.push_back(p);
   }
   return SuppressOverlaps(std::move(all), up, options);
 }

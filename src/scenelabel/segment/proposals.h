@@ -29,6 +29,13 @@ struct ProposalOptions {
   double max_iou = 0.3;              // overlap with a kept proposal that drops a candidate
   double max_inside_fraction = 0.6;  // of the candidate's volume inside a kept one
   double min_score = 0.15;
+  // A candidate that stands on no support plane may stand on a ledge: an up-facing surface of
+  // another segment (a table top or shelf board too small to be support) within
+  // fit.base_gap_m below its bottom, around its footprint grown by ledge_margin_m, covering at
+  // least ledge_min_cover of the footprint's area. 0 switches ledges off.
+  double ledge_margin_m = 0.03;
+  double ledge_min_cover = 0.1;
+  double ledge_min_score = 0.25;  // what a candidate on a ledge must score (min_score elsewhere)
   // Each candidate boxed as the fit boxes it, but with the footprint's minimum-area yaw: the
   // yaw of the side faces lifted the fit's 3D IoU on the test seeds (0.710 -> 0.752) and cost the
   // proposals precision there (0.70 -> 0.58, more candidates clearing the score), see

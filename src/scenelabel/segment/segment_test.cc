@@ -563,6 +563,45 @@ TEST(Proposals, TwoTouchingBlocksGetOneBoxEachWithTheClassOfTheirSize) {
   EXPECT_EQ(UprightBoxIou(a, shifted, up), 0.0);  // not upright
 }
 
+// A floor (2 x 2 m), a cabinet 40 x 30 cm and 50 cm tall, its top too small to be support, and a
+// block 12 x 12 x 10 cm standing on that top.
+Mesh BlockOnACabinet() {
+  auto height = [](float x, float z) {
+    if (std::abs(x) <= 0.06f && std::abs(z) <= 0.06f) return 0.6f;
+    if (std::abs(x) <= 0.2f && std::abs(z) <= 0.15f) return 0.5f;
+    return 0.0f;
+  };
+  auto colour = [](float x, float z) {
+    return std::abs(x) <= 0.06f && std::abs(z) <= 0.06f ? Eigen::Vector3f(0.8f, 0.2f, 0.2f)
+                                                        : Eigen::Vector3f(0.5f, 0.5f, 0.45f);
+  };
+  return HeightField(height, colour, -1.0f, 1.0f, -1.0f, 1.0f, 0.01f);
+}
+
+TEST(Proposals, AnObjectOnATopTooSmallForSupportStandsOnItAsOnALedge) {
+  const Mesh mesh = BlockOnACabinet();
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const SceneSegments s = SegmentScene(g);
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  int on_top = 0;  // the cabinet's top is no support plane
+  for (int t = 0; t < g.size(); ++t) on_top += g.centroid[t].y() > 0.49f && s.support[t] >= 0;
+  EXPECT_EQ(on_top, 0);
+  const std::vector<Eigen::Vector3d> sizes = {{0.12, 0.1, 0.12}};
+  const OrientedBox block = AxisBox({-0.06, 0.5, -0.06}, {0.06, 0.6, 0.06});
+  auto best_iou = [&](const std::vector<Proposal>& proposals) {
+    double best = 0;
+    for (const Proposal& p : proposals) best = std::max(best, UprightBoxIou(p.box, block, up));
+    return best;
+  };
+  EXPECT_GT(best_iou(ProposeObjects(g, s, up, sizes)), 0.7);  // down to the top, not the floor
+  ProposalOptions no_ledges;
+  no_ledges.ledge_margin_m = 0;
+  EXPECT_LT(best_iou(ProposeObjects(g, s, up, sizes, no_ledges)), 0.5);
+  ProposalOptions bad;
+  bad.ledge_min_score = 2;
+  EXPECT_THROW(ProposeObjects(g, s, up, sizes, bad), OptionError);
+}
+
 TEST(SceneUp, TheFloorsNormalNearTheCamerasUpIsUp) {
   // The two blocks on their floor, turned 20 degrees about x as a tilted first camera sees them.
   Mesh mesh = TwoTouchingBlocks();
