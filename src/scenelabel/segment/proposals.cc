@@ -94,28 +94,56 @@ std::vector<int> CandidateNodes(const SceneSegments& segments, const ProposalOpt
   return out;
 }
 
-// Best score first; a candidate overlapping a kept one, or mostly inside one, or holding most of
-// one (two objects fused into one segment), goes.
+// How many of `outer`'s four sides and its top `inner`'s box reaches, within `margin`.
+int FacesReached(const OrientedBox& inner, const OrientedBox& outer, double margin) {
+  const Eigen::Quaterniond to_outer = outer.rotation.conjugate();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e18), hi = -lo;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d corner =
+        (Eigen::Vector3d((c & 1) ? 0.5 : -0.5, (c & 2) ? 0.5 : -0.5, (c & 4) ? 0.5 : -0.5))
+            .cwiseProduct(inner.dimensions);
+    const Eigen::Vector3d q = to_outer * (inner.center + inner.rotation * corner - outer.center);
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  const Eigen::Vector3d half = outer.dimensions / 2 - Eigen::Vector3d::Constant(margin);
+  return (hi.x() > half.x()) + (lo.x() < -half.x()) + (hi.z() > half.z()) + (lo.z() < -half.z()) +
+         (hi.y() > half.y());
+}
+
+}  // namespace
+
 std::vector<Proposal> SuppressOverlaps(std::vector<Proposal> all, const Eigen::Vector3d& up,
                                        const ProposalOptions& o) {
   std::stable_sort(all.begin(), all.end(),
                    [](const Proposal& a, const Proposal& b) { return a.score > b.score; });
   std::vector<Proposal> kept;
   for (const Proposal& p : all) {
-    bool overlaps = false;
-    for (const Proposal& k : kept) {
+    int overlaps = 0, held = -1;
+    for (size_t i = 0; i < kept.size(); ++i) {
+      const Proposal& k = kept[i];
       const double shared = SharedVolume(p.box, k.box, up);
       const double smaller = std::min(p.box.Volume(), k.box.Volume());
       const double iou = shared / (p.box.Volume() + k.box.Volume() - shared);
-      if (iou > o.max_iou || shared > o.max_inside_fraction * smaller) {
-        overlaps = true;
-        break;
-      }
+      if (iou <= o.max_iou && shared <= o.max_inside_fraction * smaller) continue;
+      ++overlaps;
+      if (k.box.Volume() < p.box.Volume() && shared > o.max_inside_fraction * k.box.Volume())
+        held = static_cast<int>(i);
     }
-    if (!overlaps) kept.push_back(p);
+    if (overlaps == 0) {
+      kept.push_back(p);
+    } else if (overlaps == 1 && held >= 0 && o.part_min_score_ratio > 0 &&
+               p.score >= o.part_min_score_ratio * kept[held].score &&
+               FacesReached(kept[held].box, p.box, o.part_face_margin_m) >= o.part_min_faces) {
+      kept[held] = p;  // the whole object over its part
+    }
   }
+  std::stable_sort(kept.begin(), kept.end(),
+                   [](const Proposal& a, const Proposal& b) { return a.score > b.score; });
   return kept;
 }
+
+namespace {
 
 // The up-facing triangles of the scene that are not support, where an object can stand.
 std::vector<int> LedgeTriangles(const SurfaceGraph& graph, const SceneSegments& segments,
@@ -182,6 +210,11 @@ void ProposalOptions::Validate() const {
   if (!(min_score >= 0 && min_score <= 1)) throw OptionError("min_score", "a score in 0..1");
   if (!(ledge_margin_m >= 0 && ledge_margin_m <= 1))
     throw OptionError("ledge_margin_m", "metres in 0..1");
+  if (!(part_min_score_ratio >= 0 && part_min_score_ratio <= 1))
+    throw OptionError("part_min_score_ratio", "a fraction in 0..1");
+  if (part_min_faces < 0 || part_min_faces > 5) throw OptionError("part_min_faces", "0..5 faces");
+  if (!(part_face_margin_m >= 0 && part_face_margin_m <= 1))
+    throw OptionError("part_face_margin_m", "metres in 0..1");
   if (!(ledge_min_score >= 0 && ledge_min_score <= 1))
     throw OptionError("ledge_min_score", "a score in 0..1");
   if (!(ledge_min_cover >= 0 && ledge_min_cover <= 10))

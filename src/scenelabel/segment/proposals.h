@@ -28,6 +28,14 @@ struct ProposalOptions {
   double max_size_m = 2.0;
   double max_iou = 0.3;              // overlap with a kept proposal that drops a candidate
   double max_inside_fraction = 0.6;  // of the candidate's volume inside a kept one
+  // A candidate that holds one kept proposal (more than max_inside_fraction of it) and overlaps
+  // no other replaces it when it scores at least part_min_score_ratio of it and the kept box
+  // reaches at least part_min_faces of its four sides and top (within part_face_margin_m): the
+  // whole object over a part of it that scored better (a scooter over its stem), while what stands
+  // inside a container, away from its walls, stays. 0 switches it off.
+  double part_min_score_ratio = 0.65;
+  int part_min_faces = 2;
+  double part_face_margin_m = 0.02;
   double min_score = 0.15;
   // A candidate that stands on no support plane may stand on a ledge: an up-facing surface of
   // another segment (a table top or shelf board too small to be support) within
@@ -58,6 +66,12 @@ std::vector<Proposal> ProposeObjects(const SurfaceGraph& graph, const SceneSegme
                                      const Eigen::Vector3d& up,
                                      const std::vector<Eigen::Vector3d>& class_sizes,
                                      const ProposalOptions& options = {});
+
+// Best score first, a candidate that overlaps a kept proposal (3D IoU over max_iou, or more than
+// max_inside_fraction of the smaller inside the other) goes, unless it is the whole of a kept
+// part (part_min_score_ratio); what ProposeObjects ends with.
+std::vector<Proposal> SuppressOverlaps(std::vector<Proposal> candidates, const Eigen::Vector3d& up,
+                                       const ProposalOptions& options);
 
 // 3D IoU of two boxes upright about the same `up` (their footprints' polygon intersection times
 // the overlap of their height ranges); 0 when either is not upright.

@@ -563,6 +563,37 @@ TEST(Proposals, TwoTouchingBlocksGetOneBoxEachWithTheClassOfTheirSize) {
   EXPECT_EQ(UprightBoxIou(a, shifted, up), 0.0);  // not upright
 }
 
+TEST(Proposals, TheWholeObjectReplacesAPartThatScoredBetterButNotAContainersContent) {
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  auto proposal = [](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double score) {
+    Proposal p;
+    p.box = AxisBox(lo, hi);
+    p.score = score;
+    return p;
+  };
+  // A scooter 80 cm long and tall and its stem at the front end, up to the top, classed better.
+  const Proposal scooter = proposal({0, 0, 0}, {0.8, 0.8, 0.3}, 0.4);
+  const Proposal stem = proposal({0.62, 0, 0.05}, {0.8, 0.79, 0.25}, 0.5);
+  // An open container and a food item in its middle, away from its walls.
+  const Proposal container = proposal({2, 0, 0}, {2.45, 0.2, 0.32}, 0.4);
+  const Proposal food = proposal({2.18, 0.01, 0.12}, {2.26, 0.09, 0.2}, 0.5);
+  const std::vector<Proposal> kept =
+      SuppressOverlaps({stem, scooter, food, container}, up, ProposalOptions());
+  ASSERT_EQ(kept.size(), 2u);
+  EXPECT_GT(UprightBoxIou(kept[0].box, food.box, up), 0.99);     // best first
+  EXPECT_GT(UprightBoxIou(kept[1].box, scooter.box, up), 0.99);  // in the stem's place
+  ProposalOptions off;
+  off.part_min_score_ratio = 0;
+  const std::vector<Proposal> parts = SuppressOverlaps({stem, scooter}, up, off);
+  ASSERT_EQ(parts.size(), 1u);
+  EXPECT_GT(UprightBoxIou(parts[0].box, stem.box, up), 0.99);
+  Proposal weak = scooter;
+  weak.score = 0.3;  // under 0.65 of the stem's
+  EXPECT_GT(
+      UprightBoxIou(SuppressOverlaps({stem, weak}, up, ProposalOptions())[0].box, stem.box, up),
+      0.99);
+}
+
 // A floor (2 x 2 m), a cabinet 40 x 30 cm and 50 cm tall, its top too small to be support, and a
 // block 12 x 12 x 10 cm standing on that top.
 Mesh BlockOnACabinet() {
