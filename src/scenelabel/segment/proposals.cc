@@ -178,7 +178,8 @@ bool StandOnLedge(const SurfaceGraph& graph, const SceneSegments& segments, int 
     found.emplace_back(h, graph.area[t]);
     area += graph.area[t];
   }
-  if (area < o.ledge_min_cover * box->dimensions.x() * box->dimensions.z()) return false;
+  if (found.empty() || area < o.ledge_min_cover * box->dimensions.x() * box->dimensions.z())
+    return false;
   std::sort(found.begin(), found.end());
   double below = 0;
   double height = found.front().first;
