@@ -20,9 +20,9 @@ struct TruthBoxes {
 
 inline TruthBoxes ReadTruthBoxes(const std::filesystem::path& path) {
   TruthBoxes truth;
-  truth.annotations = ReadAnnotations(path);
-  truth.round.assign(truth.annotations.boxes.size(), 0);
   const nlohmann::json json = ReadJsonFile(path);
+  truth.annotations = ParseAnnotations(json, path);
+  truth.round.assign(truth.annotations.boxes.size(), 0);
   if (json.contains("round") && json["round"].size() == truth.round.size())
     for (size_t i = 0; i < truth.round.size(); ++i) truth.round[i] = json["round"][i].get<bool>();
   return truth;
