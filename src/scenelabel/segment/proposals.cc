@@ -115,8 +115,8 @@ int FacesReached(const OrientedBox& inner, const OrientedBox& outer, double marg
 
 std::vector<Proposal> SuppressOverlaps(std::vector<Proposal> all, const Eigen::Vector3d& up,
                                        const ProposalOptions& o) {
-  std::stable_sort(all.begin(), all.end(),
-                   [](const Proposal& a, const Proposal& b) { return a.score > b.score; });
+  auto best_first = [](const Proposal& a, const Proposal& b) { return a.score > b.score; };
+  std::stable_sort(all.begin(), all.end(), best_first);
   std::vector<Proposal> kept;
   for (const Proposal& p : all) {
     int overlaps = 0, held = -1;
@@ -138,8 +138,7 @@ std::vector<Proposal> SuppressOverlaps(std::vector<Proposal> all, const Eigen::V
       kept[held] = p;  // the whole object over its part
     }
   }
-  std::stable_sort(kept.begin(), kept.end(),
-                   [](const Proposal& a, const Proposal& b) { return a.score > b.score; });
+  std::stable_sort(kept.begin(), kept.end(), best_first);  // a replaced part's slot moved
   return kept;
 }
 
