@@ -1,10 +1,11 @@
 // Benchmark of the one-click fit: for each object of integrated synthetic scenes, one click (a ray
 // from a camera position of the capture that sees the object, aimed at the middle of its true
-// box, or its upper middle with --upper), and the 3D IoU of the fitted box against the true box,
-// for three fits: the region growing of FitBoxAtHit, the scene segment at the default level
-// (FitSegment) and the segment with the class's size from metadata.json as a prior; the last also
-// with round objects (truth_boxes.h) scored at the fit's yaw. Prints a Markdown table per object
-// class. Usage: studio_fit [--upper] <scene>...
+// box, or its upper middle with --upper, through a pixel where the true instance mask shows the
+// object: the user clicks what they see, not a container's wall in front of it), and the 3D IoU of
+// the fitted box against the true box, for three fits: the region growing of FitBoxAtHit, the scene
+// segment at the default level (FitSegment) and the segment with the class's size from
+// metadata.json as a prior; the last also with round objects (truth_boxes.h) scored at the fit's
+// yaw. Prints a Markdown table per object class. Usage: studio_fit [--upper] <scene>...
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -13,6 +14,8 @@
 #include <vector>
 
 #include "scenelabel/io/annotations.h"
+#include "scenelabel/io/camera_intrinsics.h"
+#include "scenelabel/io/image_io.h"
 #include "scenelabel/io/ply_io.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/scene_layout.h"
@@ -57,6 +60,61 @@ bool OnAnotherObject(const Annotations& truth, const BoxAnnotation& object,
   return false;
 }
 
+// The true instance masks of ground_truth/instance/, one per capture frame in the order of
+// trajectory.log, read when first asked for.
+class TrueMasks {
+ public:
+  TrueMasks(const SceneLayout& layout, size_t frames) : masks_(frames) {
+    for (const auto& entry : fs::directory_iterator(layout.GroundTruth().InstanceDir()))
+      if (entry.path().extension() == ".png") paths_.push_back(entry.path());
+    std::sort(paths_.begin(), paths_.end());
+    if (paths_.size() != frames) {
+      std::fprintf(stderr, "%s: %zu instance masks for %zu poses\n",
+                   layout.GroundTruth().InstanceDir().c_str(), paths_.size(), frames);
+      std::exit(2);
+    }
+  }
+  // The instance value (box index + 1, 0 for none) at pixel `uv` of frame i; -1 outside.
+  int At(size_t i, const Eigen::Vector2d& uv) {
+    if (masks_[i].empty()) masks_[i] = ReadDepthPng(paths_[i]);
+    const int col = static_cast<int>(std::lround(uv.x())),
+              row = static_cast<int>(std::lround(uv.y()));
+    if (col < 0 || row < 0 || col >= masks_[i].cols || row >= masks_[i].rows) return -1;
+    return masks_[i].at<uint16_t>(row, col);
+  }
+
+ private:
+  std::vector<fs::path> paths_;
+  std::vector<cv::Mat> masks_;
+};
+
+// The user's click on true object k: the capture's camera that sees `aim` first, on the object
+// (its true mask at that pixel); where none does (the middle of a scooter's box is air), the
+// nearest point of a grid over the box that one does: the user clicks on the object, near its
+// middle. Empty when no camera sees the object's surface in the mesh.
+std::optional<SurfaceHit> FindClick(const ScenePicker& picker, const Annotations& truth, size_t k,
+                                    const Eigen::Vector3d& aim, const std::vector<Rigid3d>& poses,
+                                    const PinholeCamera& camera, TrueMasks* masks) {
+  const BoxAnnotation& object = truth.boxes[k];
+  const OrientedBox& t = object.box;
+  for (const Eigen::Vector3d& offset : AimOffsets()) {
+    const Eigen::Vector3d point = aim + t.rotation * offset.cwiseProduct(t.dimensions);
+    for (size_t i = 0; i < poses.size(); i += 5) {
+      const Eigen::Vector3d in_camera = poses[i].Inverse() * point;
+      if (in_camera.z() < 0.05 ||
+          masks->At(i, camera.Project(in_camera)) != static_cast<int>(k + 1))
+        continue;
+      ViewRay ray;
+      ray.origin = poses[i].translation;
+      ray.direction = (point - ray.origin).normalized();
+      std::optional<SurfaceHit> hit = picker.Pick(ray);
+      if (hit && t.Contains(hit->point, 0.01) && !OnAnotherObject(truth, object, hit->point))
+        return hit;
+    }
+  }
+  return std::nullopt;
+}
+
 void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* by_class) {
   const SceneLayout layout(scene);
   const Mesh mesh = ReadMesh(layout.IntegratedMesh());
@@ -67,6 +125,8 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
   const Annotations& truth = truth_boxes.annotations;
   const DatasetMetadata metadata = ReadMetadata(layout.FindMetadata());
   const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
+  const PinholeCamera camera = ReadCameraIntrinsics(layout.Intrinsics()).color;
+  TrueMasks masks(layout, poses.size());
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   for (size_t k = 0; k < truth.boxes.size(); ++k) {
     const BoxAnnotation& object = truth.boxes[k];
@@ -75,23 +135,8 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
         t.center + t.rotation * Eigen::Vector3d(0, upper ? 0.25 * t.dimensions.y() : 0.0, 0);
     const ClassInfo* c = metadata.Find(object.class_id);
     const Eigen::Vector3d prior = c ? c->size : Eigen::Vector3d::Zero();
-    // The capture's camera that sees the aim point first (nothing else in between); where none
-    // does (the middle of a scooter's box is air), the nearest point of a grid over the box that
-    // one does: the user clicks on the object, near its middle.
     double click = 0, segment = 0, with_prior = 0, prior_any_yaw = 0, any_iou = 0, any_class = 0;
-    std::optional<SurfaceHit> hit;
-    for (const Eigen::Vector3d& offset : AimOffsets()) {
-      const Eigen::Vector3d point = aim + t.rotation * offset.cwiseProduct(t.dimensions);
-      for (size_t i = 0; i < poses.size() && !hit; i += 5) {
-        ViewRay ray;
-        ray.origin = poses[i].translation;
-        ray.direction = (point - ray.origin).normalized();
-        hit = picker.Pick(ray);
-        if (hit && (!t.Contains(hit->point, 0.01) || OnAnotherObject(truth, object, hit->point)))
-          hit.reset();
-      }
-      if (hit) break;
-    }
+    const std::optional<SurfaceHit> hit = FindClick(picker, truth, k, aim, poses, camera, &masks);
     if (hit) {
       const auto fit = FitBoxAtHit(picker, *hit, up);
       click = fit ? BoxIou3d(fit->box, t) : 0.0;
