@@ -70,6 +70,7 @@ Counts EvaluateScene(const fs::path& scene) {
   if (const char* e = std::getenv("PROPOSALS_LEDGE")) options.ledge_margin_m = std::atof(e);
   if (const char* e = std::getenv("PROPOSALS_LEDGE_COVER")) options.ledge_min_cover = std::atof(e);
   if (const char* e = std::getenv("PROPOSALS_LEDGE_SCORE")) options.ledge_min_score = std::atof(e);
+  if (std::getenv("PROPOSALS_FOOTPRINT_BOX")) options.box_with_side_yaw = false;
   if (std::getenv("PROPOSALS_KEEP_ALL")) options.max_iou = options.max_inside_fraction = 1;
   const SceneProposals found = ProposeForScene(scene, options);
   const std::vector<ProposalAnnotation>& proposals = found.proposals;

@@ -342,6 +342,8 @@ std::optional<FitPlan> PlanFitFromSomeView(Session* s, int k, const std::set<int
   return std::nullopt;
 }
 
+constexpr double kLooksLikeItsBox = 0.5;
+
 // Proposal i's true object (3D IoU >= 0.25, the best), or -1.
 int ProposalObject(const World& w, const ProposalAnnotation& p) {
   int best = -1;
@@ -356,10 +358,11 @@ int ProposalObject(const World& w, const ProposalAnnotation& p) {
   return best;
 }
 
-// Which proposals the user wants: per true object the best-matching proposal, kept when the
-// surfaces it would own (among the other wanted proposals and the true boxes of the rest) are
-// good. Returns, per proposal, its object or -1; the best proposals that are not good enough go
-// into *weak.
+// Which proposals the user wants: per true object the best-matching proposal, kept when it looks
+// like the object's box (3D IoU at least kLooksLikeItsBox: a box around two objects does not,
+// whatever the surfaces it would own) and the surfaces it would own (among the other wanted
+// proposals and the true boxes of the rest) are good. Returns, per proposal, its object or -1; the
+// best proposals that are not good enough go into *weak.
 struct WeakProposal {
   int object, proposal;
   double iou;
@@ -392,9 +395,9 @@ std::vector<int> WantedProposals(const World& w, const Annotations& start,
     if (best_p[k] < 0) continue;
     std::fprintf(stderr, "  object %zu (class %d): proposal %d, 3D IoU %.2f, owned IoU %.3f\n", k,
                  w.truth.boxes[k].class_id, best_p[k], best[k], iou[k]);
-    if (iou[k] >= w.good)
+    if (iou[k] >= w.good && best[k] >= kLooksLikeItsBox)
       object[best_p[k]] = static_cast<int>(k);
-    else if (weak)
+    else if (weak && best[k] >= kLooksLikeItsBox)
       weak->push_back({static_cast<int>(k), best_p[k], iou[k]});
   }
   return object;

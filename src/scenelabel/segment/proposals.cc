@@ -194,6 +194,20 @@ bool StandOnLedge(const SurfaceGraph& graph, const SceneSegments& segments, int 
   return true;
 }
 
+// Each proposal's segment boxed again as the fit boxes it by default (the yaw of its side
+// faces), standing on the same support or ledge; a box that no longer stands is kept as it was.
+void BoxWithSideYaw(const SurfaceGraph& graph, const SceneSegments& segments,
+                    const Eigen::Vector3d& up, const std::vector<int>& ledges,
+                    const ProposalOptions& options, std::vector<Proposal>* proposals) {
+  SegmentFitOptions side = options.fit;
+  side.side_yaw_min_agreement = SegmentFitOptions{}.side_yaw_min_agreement;
+  for (Proposal& p : *proposals) {
+    SegmentFit fit = FitNode(graph, segments, p.node, up, side);
+    if (fit.on_support || StandOnLedge(graph, segments, p.node, ledges, up, options, &fit.box))
+      p.box = fit.box;
+  }
+}
+
 }  // namespace
 
 void ProposalOptions::Validate() const {
@@ -250,7 +264,9 @@ std::vector<Proposal> ProposeObjects(const SurfaceGraph& graph, const SceneSegme
     p.score = std::exp(-(mismatch + options.fit.level_weight * segments.nodes[node].level));
     if (p.score >= (on_ledge ? options.ledge_min_score : options.min_score)) all.push_back(p);
   }
-  return SuppressOverlaps(std::move(all), up, options);
+  std::vector<Proposal> kept = SuppressOverlaps(std::move(all), up, options);
+  if (options.box_with_side_yaw) BoxWithSideYaw(graph, segments, up, ledges, options, &kept);
+  return kept;
 }
 
 double UprightBoxIou(const OrientedBox& a, const OrientedBox& b, const Eigen::Vector3d& up) {

@@ -1,10 +1,11 @@
 // Automatic object proposals: a box for every object candidate standing on a support, from the
 // scene segmentation (scene_segments.h), each with the class whose size fits it best and a score.
 // The candidates are the segments at a few merge levels; each is boxed as the fit boxes it
-// (FitNode), must stand on a support and be of an object's size, and scores
-// exp(-(size mismatch to its best class + level_weight * level)). Best first, a candidate is
-// dropped when it overlaps one already kept (3D IoU, or most of it inside a kept one: a part of
-// that object).
+// (FitNode) but at its footprint's yaw, must stand on a support and be of an object's size, and
+// scores exp(-(size mismatch to its best class + level_weight * level)). Best first, a candidate
+// is dropped when it overlaps one already kept (3D IoU, or most of it inside a kept one: a part
+// of that object). The kept ones are then boxed again at the yaw of their side faces, as a
+// Shift+click boxes them.
 #pragma once
 
 #include <Eigen/Core>
@@ -44,11 +45,14 @@ struct ProposalOptions {
   double ledge_margin_m = 0.03;
   double ledge_min_cover = 0.1;
   double ledge_min_score = 0.25;  // what a candidate on a ledge must score (min_score elsewhere)
-  // Each candidate boxed as the fit boxes it, but with the footprint's minimum-area yaw: the
-  // yaw of the side faces lifted the fit's 3D IoU on the test seeds (0.710 -> 0.752) and cost the
-  // proposals precision there (0.70 -> 0.58, more candidates clearing the score), see
-  // docs/benchmarks.md.
+  // Each candidate boxed as the fit boxes it, but with the footprint's minimum-area yaw: choosing
+  // and scoring the candidates at the side faces' yaw cost the proposals precision on the test
+  // seeds (0.70 -> 0.58, more candidates clearing the score), see docs/benchmarks.md.
   SegmentFitOptions fit = FootprintYawFit();
+  // The kept proposals boxed again as the Shift+click fit boxes their segment (the side faces'
+  // yaw where they agree); the choice, class and score stay. Test seeds: recall 0.90 -> 0.92,
+  // precision 0.78 -> 0.81. false keeps the footprint's box.
+  bool box_with_side_yaw = true;
 
   void Validate() const;  // throws OptionError naming the field
 };

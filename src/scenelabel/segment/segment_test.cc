@@ -532,6 +532,30 @@ TEST(SegmentFit, TheSidesSetTheYawWhereTheFootprintsRectangleWouldLean) {
   EXPECT_GT(UprightBoxIou(sides->box, truth, Eigen::Vector3d::UnitY()), 0.85);
 }
 
+TEST(Proposals, AreBoxedAtTheYawOfTheirSidesOnceChosen) {
+  const double yaw = 30 * M_PI / 180;
+  const Mesh mesh = TwoWallsOfACabinet(yaw);
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const SceneSegments s = SegmentScene(g);
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  OrientedBox truth;
+  truth.rotation = Eigen::AngleAxisd(yaw, up);
+  truth.dimensions = Eigen::Vector3d(0.4, 0.3, 0.25);
+  truth.center = truth.rotation * Eigen::Vector3d(0.2, 0.15, 0.125);
+  const std::vector<Eigen::Vector3d> sizes = {truth.dimensions};
+  ProposalOptions footprint_box;
+  footprint_box.box_with_side_yaw = false;
+  const std::vector<Proposal> sides = ProposeObjects(g, s, up, sizes);
+  const std::vector<Proposal> footprint = ProposeObjects(g, s, up, sizes, footprint_box);
+  ASSERT_EQ(sides.size(), 1u);
+  ASSERT_EQ(footprint.size(), 1u);
+  EXPECT_EQ(sides[0].node, footprint[0].node);  // the same choice,
+  EXPECT_EQ(sides[0].score, footprint[0].score);
+  EXPECT_LT(YawApart(sides[0].box, truth), 2.0);  // a better box
+  EXPECT_GT(YawApart(footprint[0].box, truth), 5.0);
+  EXPECT_GT(UprightBoxIou(sides[0].box, truth, up), 0.85);
+}
+
 TEST(Proposals, TwoTouchingBlocksGetOneBoxEachWithTheClassOfTheirSize) {
   const Mesh mesh = TwoTouchingBlocks();
   const SurfaceGraph g = BuildSurfaceGraph(mesh);
