@@ -32,6 +32,37 @@ if [ ${#CLUTTER[@]} -gt 0 ]; then
   PROPOSAL_TABLE=$("$(dirname "$BIN")/proposals" "${CLUTTER[@]}")
 fi
 
+# Real data with hand-made boxes: the SUN RGB-D frames of ../shared/data, each a single-view
+# scene without gravity (the fit's up estimated from the support planes), fused to 8 m.
+SUN_SRC="$(dirname "$0")/../../shared/data/real/sunrgbd-mmdet3d-4frames"
+SUN_TABLE="(no SUN RGB-D frames in ../shared/data)"
+SUN_UP=""
+if [ -d "$SUN_SRC/calib" ]; then
+  SUN_DS="$OUT/dataset-sunrgbd"
+  rm -rf "$SUN_DS"
+  SUN=()
+  for calib in "$SUN_SRC"/calib/*.txt; do
+    frame=$(basename "$calib" .txt)
+    "$BIN" import "$SUN_SRC" --out "$SUN_DS" --frame "$frame" -q
+    scene="$SUN_DS/$(basename "$(realpath "$SUN_SRC")")-$frame"
+    "$BIN" integrate "$scene" --max-depth 8 -q
+    SUN+=("$scene")
+  done
+  SUN_TABLE=$("$FIT" "${SUN[@]}" 2>/dev/null)
+  SUN_UP=$(python3 - "${SUN[@]}" <<'PY'
+import json, math, os, sys
+for s in sys.argv[1:]:
+    t = json.load(open(f"{s}/ground_truth/up.json"))["up"]
+    p = f"{s}/scene/up.json"
+    if not os.path.exists(p):
+        print(f"- {os.path.basename(s)}: no support plane found, up is the camera's"); continue
+    u = json.load(open(p))["up"]
+    d = max(-1.0, min(1.0, sum(a * b for a, b in zip(t, u))))
+    print(f"- {os.path.basename(s)}: up {math.degrees(math.acos(d)):.1f} deg from Rtilt's")
+PY
+)
+fi
+
 # Frame time: the ~1M-triangle mesh of the label benchmark, 200 frames without vsync.
 FRAMES=$(xvfb-run -a -s "-screen 0 1280x800x24" "$BIN" studio "$LABEL_DS/fine-mesh/capture-integrate-1000" --report-frames 200 2>&1 | grep "ms per frame")
 # Load time: a ~2M-triangle mesh (the same capture fused at 4.8 mm).
@@ -63,6 +94,12 @@ cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')
   echo "Proposals on the same scenes (recall at 3D IoU >= 0.5; target recall >= 0.9, precision >= 0.7, class >= 0.8):"
   echo
   echo "$PROPOSAL_TABLE"
+  echo
+  echo "SUN RGB-D frames (real, single views, hand-made boxes), one click per box aimed at its middle:"
+  echo
+  echo "$SUN_TABLE"
+  echo
+  echo "$SUN_UP"
   echo
   echo "Under Xvfb (${GL:-Mesa llvmpipe}), 1280x800 window:"
   echo

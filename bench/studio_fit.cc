@@ -21,6 +21,7 @@
 #include "scenelabel/io/scene_layout.h"
 #include "scenelabel/segment/segment_fit.h"
 #include "scenelabel/studio/box_tools.h"
+#include "scenelabel/studio/scene_fit.h"
 #include "truth_boxes.h"
 
 using namespace scenelabel;
@@ -61,19 +62,26 @@ bool OnAnotherObject(const Annotations& truth, const BoxAnnotation& object,
 }
 
 // The true instance masks of ground_truth/instance/, one per capture frame in the order of
-// trajectory.log, read when first asked for.
+// trajectory.log, read when first asked for. A scene without them (real data) has none.
 class TrueMasks {
  public:
   TrueMasks(const SceneLayout& layout, size_t frames) : masks_(frames) {
+    if (!fs::is_directory(layout.GroundTruth().InstanceDir())) return;
     for (const auto& entry : fs::directory_iterator(layout.GroundTruth().InstanceDir()))
       if (entry.path().extension() == ".png") paths_.push_back(entry.path());
     std::sort(paths_.begin(), paths_.end());
-    if (paths_.size() != frames) {
+    if (!paths_.empty() && paths_.size() != frames) {
       std::fprintf(stderr, "%s: %zu instance masks for %zu poses\n",
                    layout.GroundTruth().InstanceDir().c_str(), paths_.size(), frames);
       std::exit(2);
     }
   }
+  // Whether frame i shows instance `value` (box index + 1) at pixel `uv`; true without masks.
+  bool Shows(size_t i, const Eigen::Vector2d& uv, int value) {
+    return paths_.empty() || At(i, uv) == value;
+  }
+
+ private:
   // The instance value (box index + 1, 0 for none) at pixel `uv` of frame i; -1 outside.
   int At(size_t i, const Eigen::Vector2d& uv) {
     if (masks_[i].empty()) masks_[i] = ReadDepthPng(paths_[i]);
@@ -83,7 +91,6 @@ class TrueMasks {
     return masks_[i].at<uint16_t>(row, col);
   }
 
- private:
   std::vector<fs::path> paths_;
   std::vector<cv::Mat> masks_;
 };
@@ -102,7 +109,7 @@ std::optional<SurfaceHit> FindClick(const ScenePicker& picker, const Annotations
     for (size_t i = 0; i < poses.size(); i += 5) {
       const Eigen::Vector3d in_camera = poses[i].Inverse() * point;
       if (in_camera.z() < 0.05 ||
-          masks->At(i, camera.Project(in_camera)) != static_cast<int>(k + 1))
+          !masks->Shows(i, camera.Project(in_camera), static_cast<int>(k + 1)))
         continue;
       ViewRay ray;
       ray.origin = poses[i].translation;
@@ -123,11 +130,13 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
   const ScenePicker picker(mesh);
   const TruthBoxes truth_boxes = ReadTruthBoxes(layout.GroundTruth().Boxes());
   const Annotations& truth = truth_boxes.annotations;
-  const DatasetMetadata metadata = ReadMetadata(layout.FindMetadata());
+  const fs::path metadata_file = layout.FindMetadata();  // none in real scenes
+  const DatasetMetadata metadata =
+      metadata_file.empty() ? DatasetMetadata{} : ReadMetadata(metadata_file);
   const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
   const PinholeCamera camera = ReadCameraIntrinsics(layout.Intrinsics()).color;
   TrueMasks masks(layout, poses.size());
-  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d up = EstimateSceneUp(layout, graph, segments);  // +y with gravity
   for (size_t k = 0; k < truth.boxes.size(); ++k) {
     const BoxAnnotation& object = truth.boxes[k];
     const OrientedBox& t = object.box;
@@ -170,15 +179,22 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
                      segments.nodes[pri->node].level);
       }
     }
-    Scores& s = (*by_class)[c ? c->name : std::to_string(object.class_id)];
+    // Without metadata (real data), the truth's own class names (SUN RGB-D's class_names).
+    const nlohmann::json& names =
+        truth.extra.contains("class_names") ? truth.extra["class_names"] : nlohmann::json::array();
+    const std::string class_name = c ? c->name
+                                   : object.class_id < static_cast<int>(names.size())
+                                       ? names[object.class_id].get<std::string>()
+                                       : std::to_string(object.class_id);
+    Scores& s = (*by_class)[class_name];
     s.click.push_back(click);
     s.segment.push_back(segment);
     s.prior.push_back(with_prior);
     s.prior_any_yaw.push_back(prior_any_yaw);
     s.any.push_back(any_iou);
     s.any_class.push_back(any_class);
-    std::fprintf(stderr, "%s %s: %.3f %.3f %.3f\n", scene.filename().c_str(),
-                 c ? c->name.c_str() : "?", click, segment, with_prior);
+    std::fprintf(stderr, "%s %s: %.3f %.3f %.3f\n", scene.filename().c_str(), class_name.c_str(),
+                 click, segment, with_prior);
   }
 }
 

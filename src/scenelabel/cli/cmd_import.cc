@@ -19,11 +19,11 @@ void AddImportCommand(CLI::App& app) {
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
       "import",
-      "Import raw captures (Stray Scanner, TUM RGB-D, Open3D/Redwood, 7-Scenes) into "
-      "scene folders of a dataset");
+      "Import raw captures (Stray Scanner, TUM RGB-D, Open3D/Redwood, 7-Scenes, a SUN RGB-D "
+      "frame) into scene folders of a dataset");
   cmd->add_option("captures", args->captures, "Capture folders")->required();
   cmd->add_option("--out,-o", args->out, "Dataset folder (created if missing)")->required();
-  cmd->add_option("--format", args->options.format, "auto|stray|tum|redwood|7scenes")
+  cmd->add_option("--format", args->options.format, "auto|stray|tum|redwood|7scenes|sunrgbd")
       ->capture_default_str();
   cmd->add_option("--every", args->options.every, "Keep every N-th frame")->capture_default_str();
   cmd->add_option("--confidence", args->options.confidence,
@@ -33,6 +33,8 @@ void AddImportCommand(CLI::App& app) {
   cmd->add_option("--height", args->options.height, "Resize colour to this height");
   cmd->add_option("--intrinsics", args->intrinsics,
                   "Intrinsics file overriding the capture's (JSON, camera_matrix.csv or 3x3 text)");
+  cmd->add_option("--frame", args->options.frame,
+                  "SUN RGB-D: the frame to import (its file stem; each frame is a scene)");
   cmd->add_option("--tum-preset", args->options.tum_preset, "TUM intrinsics preset: fr1|fr2|fr3");
   cmd->add_option("--jpeg-quality", args->options.jpeg_quality, "JPEG quality of colour images")
       ->capture_default_str();

@@ -84,6 +84,7 @@ ImportResult WriteFramePairs(const FramePairImport& input, const fs::path& targe
   info.pose_source = !use_poses                     ? PoseSource::kNone
                      : input.poses_are_ground_truth ? PoseSource::kGroundTruth
                                                     : PoseSource::kOdometry;
+  if (input.write_extras) input.write_extras(writer.layout());
   writer.Finish(use_poses ? records : WithoutPoses(records), intrinsics, info, ground_truth);
 
   ImportResult result;

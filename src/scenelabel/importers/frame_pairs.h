@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -29,6 +30,9 @@ struct FramePairImport {
   bool poses_are_ground_truth = false;
   bool has_poses = true;
   CaptureInfo info;  // source_format and source_path filled by the caller
+  // Writes what else the scene gets (ground truth) into the staged scene, before it is renamed
+  // into place; may be empty.
+  std::function<void(const SceneLayout& staged)> write_extras;
 };
 
 ImportResult WriteFramePairs(const FramePairImport& input, const std::filesystem::path& target,

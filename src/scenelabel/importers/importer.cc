@@ -11,8 +11,9 @@ namespace fs = std::filesystem;
 
 void ImportOptions::Validate() const {
   if (format != "auto" && format != "stray" && format != "tum" && format != "redwood" &&
-      format != "7scenes") {
-    throw OptionError("format", "auto, stray, tum, redwood or 7scenes, got '" + format + "'");
+      format != "7scenes" && format != "sunrgbd") {
+    throw OptionError("format",
+                      "auto, stray, tum, redwood, 7scenes or sunrgbd, got '" + format + "'");
   }
   if (every < 1) throw OptionError("every", "a positive integer, got " + std::to_string(every));
   if (confidence < 0 || confidence > 2)
@@ -36,11 +37,14 @@ std::string DetectCaptureFormat(const fs::path& capture) {
   if (LooksLikeStray(capture)) return "stray";
   if (LooksLikeTum(capture)) return "tum";
   if (LooksLikeSevenScenes(capture)) return "7scenes";
+  if (LooksLikeSunRgbd(capture)) return "sunrgbd";  // before Redwood: it has image/ and depth/ too
   if (LooksLikeRedwood(capture)) return "redwood";
-  throw InputError(capture.string(), "",
-                   "expected a Stray Scanner capture (odometry.csv, camera_matrix.csv, depth/), a "
-                   "TUM sequence (rgb.txt, depth.txt), a 7-Scenes folder (frame-*.depth.png) or an "
-                   "Open3D/Redwood folder (color/ or image/, depth/); found none of these");
+  throw InputError(
+      capture.string(), "",
+      "expected a Stray Scanner capture (odometry.csv, camera_matrix.csv, depth/), a "
+      "TUM sequence (rgb.txt, depth.txt), a 7-Scenes folder (frame-*.depth.png), SUN RGB-D "
+      "frames (calib/, image/, depth_derived/) or an Open3D/Redwood folder (color/ "
+      "or image/, depth/); found none of these");
 }
 
 ImportResult ImportCapture(const fs::path& capture, const fs::path& dataset,
@@ -56,6 +60,8 @@ ImportResult ImportCapture(const fs::path& capture, const fs::path& dataset,
   if (name.empty()) name = fs::absolute(capture).lexically_normal().filename().string();
   if (name.empty())
     name = fs::absolute(capture).lexically_normal().parent_path().filename().string();
+  if (format == "sunrgbd" && options.scene_name.empty() && !options.frame.empty())
+    name += "-" + options.frame;
   const fs::path target = dataset / name;
   if (fs::exists(target) && !options.force) {
     LogInfo(target.string() + " exists, skipped (use --force to replace it)");
@@ -72,6 +78,8 @@ ImportResult ImportCapture(const fs::path& capture, const fs::path& dataset,
     result = ImportTum(capture, target, options);
   else if (format == "7scenes")
     result = ImportSevenScenes(capture, target, options);
+  else if (format == "sunrgbd")
+    result = ImportSunRgbd(capture, target, options);
   else
     result = ImportRedwood(capture, target, options);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -1,6 +1,6 @@
 // `scenelabel import`: turns a raw capture (Stray Scanner, TUM RGB-D, Open3D/Redwood folder,
-// 7-Scenes/3DMatch folder) into a scene folder (FORMATS.md §2). The scene is built beside its
-// target and renamed into place, so a failed import leaves nothing behind.
+// 7-Scenes/3DMatch folder, one SUN RGB-D frame) into a scene folder (FORMATS.md §2). The scene is
+// built beside its target and renamed into place, so a failed import leaves nothing behind.
 #pragma once
 
 #include <filesystem>
@@ -9,8 +9,11 @@
 namespace scenelabel {
 
 struct ImportOptions {
-  // "auto" (detect from the files), "stray", "tum", "redwood" or "7scenes".
+  // "auto" (detect from the files), "stray", "tum", "redwood", "7scenes" or "sunrgbd".
   std::string format = "auto";
+  // SUN RGB-D: the frame (file stem) to import; each frame is a scene of its own. Empty: the
+  // folder's only frame. The scene is named <folder>-<frame> when it is given.
+  std::string frame;
   // Keep every N-th frame (N >= 1). Kept frames keep their capture frame index as file stem.
   int every = 1;
   // Stray: zero depth where confidence < this (0, 1 or 2; default 2 as Stray's importer).

@@ -11,6 +11,7 @@ bool LooksLikeStray(const std::filesystem::path& capture);
 bool LooksLikeTum(const std::filesystem::path& capture);
 bool LooksLikeSevenScenes(const std::filesystem::path& capture);
 bool LooksLikeRedwood(const std::filesystem::path& capture);
+bool LooksLikeSunRgbd(const std::filesystem::path& capture);
 
 // Each writes the scene to `target` (staged, renamed into place) and returns what it wrote.
 ImportResult ImportStray(const std::filesystem::path& capture, const std::filesystem::path& target,
@@ -20,6 +21,8 @@ ImportResult ImportTum(const std::filesystem::path& capture, const std::filesyst
 ImportResult ImportSevenScenes(const std::filesystem::path& capture,
                                const std::filesystem::path& target, const ImportOptions& options);
 ImportResult ImportRedwood(const std::filesystem::path& capture,
+                           const std::filesystem::path& target, const ImportOptions& options);
+ImportResult ImportSunRgbd(const std::filesystem::path& capture,
                            const std::filesystem::path& target, const ImportOptions& options);
 
 }  // namespace scenelabel

@@ -206,7 +206,8 @@ Fusion FuseFrames(const SceneFrames& frames, const MappingResult& mapping,
 Mesh ExtractSceneMesh(const fs::path& scene, const SceneFrames& frames, const TsdfVolume& volume,
                       const IntegrateOptions& options, MeshCleanStats* clean, double* seconds) {
   const auto t_mesh = Clock::now();
-  Mesh mesh = volume.ExtractMesh(options.min_weight);
+  // A scene of fewer frames than min_weight (a single SUN RGB-D view) meshes what all saw.
+  Mesh mesh = volume.ExtractMesh(std::min(options.min_weight, static_cast<float>(frames.size())));
   if (!frames.has_color()) mesh.colors.clear();  // depth-only: no black vertex colours
   *clean = RemoveSmallComponents(&mesh, options.min_component_triangles);
   *seconds = Since(t_mesh);

@@ -16,7 +16,7 @@ struct IntegrateOptions {
   MappingOptions mapping;
   TsdfOptions tsdf;
   FrameLoadOptions frames;
-  float min_weight = 2.0f;  // voxels observed fewer times are not meshed
+  float min_weight = 2.0f;  // voxels observed fewer times are not meshed (at most the frames)
   int fuse_every = 1;       // fuse every n-th frame (poses are still estimated for all)
   size_t min_component_triangles = 100;  // smaller disconnected mesh pieces are removed
   bool write_cloud = true;
