@@ -19,7 +19,8 @@ fi
 cmake --build "$BUILD" -j "$JOBS" --target fuzz_targets
 PARSERS=("$@")
 if [ ${#PARSERS[@]} -eq 0 ]; then
-  PARSERS=(annotations metadata frames_csv odometry_csv tum trajectory_log intrinsics camera_matrix npy label_csv)
+  PARSERS=(annotations metadata frames_csv odometry_csv tum trajectory_log intrinsics camera_matrix npy label_csv
+    sunrgbd_calib sunrgbd_label)
 fi
 run_one() {
   local parser=$1 corpus="$BUILD/corpus/$1" crashes="$BUILD/crashes/$1"

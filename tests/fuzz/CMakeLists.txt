@@ -8,7 +8,7 @@ target_link_libraries(scenelabel_fuzz_parsers PUBLIC scenelabel_io)
 
 if(SCENELABEL_FUZZ)
   foreach(parser annotations metadata frames_csv odometry_csv tum trajectory_log intrinsics
-                 camera_matrix npy label_csv)
+                 camera_matrix npy label_csv sunrgbd_calib sunrgbd_label)
     add_executable(fuzz_${parser} fuzz_main.cc)
     target_compile_definitions(fuzz_${parser} PRIVATE SCENELABEL_FUZZ_PARSER="${parser}")
     target_link_libraries(fuzz_${parser} PRIVATE scenelabel_fuzz_parsers)

@@ -8,6 +8,7 @@
 #include "scenelabel/io/label_files.h"
 #include "scenelabel/io/poses.h"
 #include "scenelabel/io/stray_capture.h"
+#include "scenelabel/io/sunrgbd_files.h"
 #include "scenelabel/util/error.h"
 
 namespace scenelabel::fuzz {
@@ -24,6 +25,8 @@ const std::vector<FuzzParser>& FuzzParsers() {
       {"intrinsics", "camera_intrinsics.json", [](const fs::path& p) { ReadCameraIntrinsics(p); }},
       {"camera_matrix", "camera_matrix.csv", [](const fs::path& p) { ReadCameraMatrixCsv(p); }},
       {"npy", "000000.npy", [](const fs::path& p) { ReadNpyDepth(p); }},
+      {"sunrgbd_calib", "000001.txt", [](const fs::path& p) { ReadSunRgbdCalib(p); }},
+      {"sunrgbd_label", "000001.txt", [](const fs::path& p) { ReadSunRgbdLabels(p); }},
       {"label_csv", "000000.csv",
        [](const fs::path& p) {
          // The three per-frame CSVs of labels/ share the reader; try each header.
