@@ -136,6 +136,9 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
   const std::vector<Rigid3d> poses = ReadTrajectoryLog(layout.TrajectoryLog());
   const PinholeCamera camera = ReadCameraIntrinsics(layout.Intrinsics()).color;
   TrueMasks masks(layout, poses.size());
+  // Without metadata (real data), the truth's own class names (SUN RGB-D's class_names).
+  const nlohmann::json names =
+      truth.extra.contains("class_names") ? truth.extra["class_names"] : nlohmann::json::array();
   const Eigen::Vector3d up = EstimateSceneUp(layout, graph, segments);  // +y with gravity
   for (size_t k = 0; k < truth.boxes.size(); ++k) {
     const BoxAnnotation& object = truth.boxes[k];
@@ -179,9 +182,6 @@ void FitScene(const fs::path& scene, bool upper, std::map<std::string, Scores>* 
                      segments.nodes[pri->node].level);
       }
     }
-    // Without metadata (real data), the truth's own class names (SUN RGB-D's class_names).
-    const nlohmann::json& names =
-        truth.extra.contains("class_names") ? truth.extra["class_names"] : nlohmann::json::array();
     const std::string class_name = c ? c->name
                                    : object.class_id < static_cast<int>(names.size())
                                        ? names[object.class_id].get<std::string>()

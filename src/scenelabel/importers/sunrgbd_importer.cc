@@ -5,10 +5,9 @@
 // makes one single-frame scene: the camera is the world (OpenCV axes, identity pose), the boxes
 // go to ground_truth/boxes.json in that frame and the true up (Rtilt's) to ground_truth/up.json.
 
-#include <cmath>
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
-#include "scenelabel/geometry/rigid3d.h"
 #include "scenelabel/importers/frame_pairs.h"
 #include "scenelabel/importers/importers_internal.h"
 #include "scenelabel/io/annotations.h"

@@ -15,7 +15,7 @@ namespace scenelabel {
 
 struct SunRgbdCalib {
   Eigen::Matrix3d tilt = Eigen::Matrix3d::Identity();  // Rtilt
-  PinholeCamera camera;  // fx, fy, cx, cy from K (the size is the image's, set by the reader)
+  PinholeCamera camera;  // fx, fy, cx, cy from K; width and height 0 (the image's, not K's)
 };
 
 // Two rows of nine numbers, each matrix column-major: Rtilt (a rotation) and K (positive focal
