@@ -23,12 +23,9 @@ std::vector<double> ReadNumbers(const fs::path& path, const std::vector<std::str
   return values;
 }
 
-// Column-major 3x3 from nine numbers.
+// The 3x3 matrix of nine numbers from `first`, column-major (Eigen's own order).
 Eigen::Matrix3d ColumnMajor(const std::vector<double>& v, size_t first) {
-  Eigen::Matrix3d m;
-  for (int c = 0; c < 3; ++c)
-    for (int r = 0; r < 3; ++r) m(r, c) = v[first + static_cast<size_t>(3 * c + r)];
-  return m;
+  return Eigen::Map<const Eigen::Matrix3d>(v.data() + first);
 }
 
 }  // namespace

@@ -98,11 +98,8 @@ std::vector<int> CandidateNodes(const SceneSegments& segments, const ProposalOpt
 int FacesReached(const OrientedBox& inner, const OrientedBox& outer, double margin) {
   const Eigen::Quaterniond to_outer = outer.rotation.conjugate();
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e18), hi = -lo;
-  for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3d corner =
-        (Eigen::Vector3d((c & 1) ? 0.5 : -0.5, (c & 2) ? 0.5 : -0.5, (c & 4) ? 0.5 : -0.5))
-            .cwiseProduct(inner.dimensions);
-    const Eigen::Vector3d q = to_outer * (inner.center + inner.rotation * corner - outer.center);
+  for (const Eigen::Vector3d& corner : inner.Corners()) {
+    const Eigen::Vector3d q = to_outer * (corner - outer.center);
     lo = lo.cwiseMin(q);
     hi = hi.cwiseMax(q);
   }
