@@ -66,7 +66,8 @@ struct World {
 
 std::vector<int32_t> Owners(const World& w, const Annotations& a) {
   static const SupportSurfaceOptions support;
-  return SurfaceLabelMesh(w.picker->mesh(), w.picker->Graph(), a, &support, OwnershipOptions())
+  return SurfaceLabelMesh(w.picker->mesh(), w.picker->Graph(), &w.picker->Segments(), a, &support,
+                          OwnershipOptions())
       .owner;
 }
 

@@ -536,6 +536,8 @@ TEST_F(LabelE2E, BadInputGivesOneLineAndKeepsTheLabels) {
   ExpectBadLabel(scene, "--depth-check", "paper", {"--paper-rule", "--depth-check", "0.05"});
   ExpectBadLabel(scene, "--reach-max", "expected", {"--reach", "0.05", "--reach-max", "0.03"});
   ExpectBadLabel(scene, "--crease-weight", "expected", {"--crease-weight", "nan"});
+  ExpectBadLabel(scene, "--segment-inside", "expected", {"--segment-inside", "2"});
+  ExpectBadLabel(scene, "--segment-level", "expected", {"--segment-level", "-1"});
   ExpectBadLabel(scene, "--ownership", "", {"--ownership", "cage"});
   ExpectBadLabel(scene, "--edge-filter", "", {"--edge-filter", "sometimes"});
   ExpectBadLabel(scene, (scene / "none.ply").string(), "expected a triangle mesh",

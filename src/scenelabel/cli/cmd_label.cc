@@ -40,6 +40,15 @@ void AddOwnershipOptions(CLI::App* cmd, LabelOptions* o, std::string* ownership)
                   "Surface ownership: how much more a step across a colour edge costs, per unit "
                   "of RGB difference")
       ->capture_default_str();
+  cmd->add_option("--segment-inside", o->reach.segment_inside_fraction,
+                  "Surface ownership: a box seeds no scene segment (the surface split at its "
+                  "creases) that has less than this share of its area outside the other boxes "
+                  "inside it and is a small part of what it holds (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--segment-level", o->reach.segment_level,
+                  "Surface ownership: the merge level of the scene segments --segment-inside "
+                  "looks at")
+      ->capture_default_str();
 }
 
 // The options of the per-box re-fusion (labels/object_geometry.h).
@@ -155,7 +164,9 @@ void AddLabelCommand(CLI::App& app) {
                               {"reach.reach_fraction", "--reach-fraction"},
                               {"reach.reach_max_m", "--reach-max"},
                               {"reach.concave_weight", "--crease-weight"},
-                              {"reach.colour_weight", "--colour-weight"}});
+                              {"reach.colour_weight", "--colour-weight"},
+                              {"reach.segment_inside_fraction", "--segment-inside"},
+                              {"reach.segment_level", "--segment-level"}});
     std::vector<fs::path> scenes;
     for (const std::string& path : args->paths)
       for (const fs::path& scene : ScenesIn(path)) scenes.push_back(scene);

@@ -278,6 +278,11 @@ nlohmann::json LabelReport(const fs::path& scene, const LabelInputs& in, const F
          options.mesh.empty() ? std::string("scene/integrated.ply") : options.mesh.string()},
         {"support_removal", options.remove_support},
         {"support_triangles_released", result.support_triangles},
+        {"segment_inside_fraction",
+         options.ownership == LabelOptions::Ownership::kSurface && !options.paper_rule
+             ? options.reach.segment_inside_fraction
+             : 0.0},
+        {"segment_level", options.reach.segment_level},
         {"refine", options.refine},
         {"fine_voxel_size_m", options.fine.voxel_size},
         {"fine_edge_filter", EdgeFilterName(options.fine.edge_filter)},

@@ -178,13 +178,14 @@ LabelMesh SurfaceLabelMesh(const Mesh& scene, const Annotations& annotations,
                            size_t* support_triangles) {
   reach.Validate();
   if (support) support->Validate();
-  return SurfaceLabelMesh(scene, BuildSurfaceGraph(scene), annotations, support, reach,
+  return SurfaceLabelMesh(scene, BuildSurfaceGraph(scene), nullptr, annotations, support, reach,
                           support_triangles);
 }
 
 LabelMesh SurfaceLabelMesh(const Mesh& scene, const SurfaceGraph& graph,
-                           const Annotations& annotations, const SupportSurfaceOptions* support,
-                           const OwnershipOptions& reach, size_t* support_triangles) {
+                           const SceneSegments* segments, const Annotations& annotations,
+                           const SupportSurfaceOptions* support, const OwnershipOptions& reach,
+                           size_t* support_triangles) {
   SL_CHECK(graph.size() == static_cast<int>(scene.triangles.size()));
   reach.Validate();
   if (support) support->Validate();
@@ -206,7 +207,11 @@ LabelMesh SurfaceLabelMesh(const Mesh& scene, const SurfaceGraph& graph,
   }
   LabelMesh out;
   out.mesh = scene;
-  out.owner = OwnSurfaces(graph, surfaces, boxes, reach);
+  std::vector<int32_t> at_level;
+  if (reach.segment_inside_fraction > 0 && !boxes.empty())
+    at_level = segments ? segments->NodesAt(reach.segment_level)
+                        : SegmentScene(graph).NodesAt(reach.segment_level);
+  out.owner = OwnSurfaces(graph, surfaces, boxes, reach, at_level.empty() ? nullptr : &at_level);
   return out;
 }
 

@@ -19,6 +19,7 @@
 #include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/recon/scene_frames.h"
 #include "scenelabel/segment/ownership.h"
+#include "scenelabel/segment/scene_segments.h"
 #include "scenelabel/segment/support_surfaces.h"
 #include "scenelabel/segment/surface_graph.h"
 
@@ -44,11 +45,13 @@ struct SupportOptions {
 LabelMesh SurfaceLabelMesh(const Mesh& scene, const Annotations& annotations,
                            const SupportSurfaceOptions* support, const OwnershipOptions& reach,
                            size_t* support_triangles = nullptr);
-// The same with the scene's triangle graph (BuildSurfaceGraph(scene)) built once by the caller:
-// the studio's preview reruns ownership on every edit of the boxes.
+// The same with the scene's triangle graph (BuildSurfaceGraph(scene)) and, when not null, its
+// segmentation (SegmentScene(graph), for reach.segment_*; segmented here when null) built once by
+// the caller: the studio's preview reruns ownership on every edit of the boxes.
 LabelMesh SurfaceLabelMesh(const Mesh& scene, const SurfaceGraph& graph,
-                           const Annotations& annotations, const SupportSurfaceOptions* support,
-                           const OwnershipOptions& reach, size_t* support_triangles = nullptr);
+                           const SceneSegments* segments, const Annotations& annotations,
+                           const SupportSurfaceOptions* support, const OwnershipOptions& reach,
+                           size_t* support_triangles = nullptr);
 
 // Planes that carry at least min_shell_fraction of the scene vertices in the shell around `box`
 // (RANSAC, deterministic). `scene` must have normals.

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 #include <queue>
+#include <unordered_map>
 
 #include "scenelabel/util/error.h"
 
@@ -239,6 +240,54 @@ bool NearBase(const SurfaceGraph& g, const BoxMembership& m, int k, int t,
   return g.centroid[t].dot(m.base_up[k]) - m.base_height[k] < static_cast<float>(o.base_clear_m);
 }
 
+// Whether a triangle inside box k may seed it, by OwnershipOptions::segment_*: not where its
+// segment lies mostly outside every box and is a small part of what box k holds.
+class SegmentSeedRule {
+ public:
+  SegmentSeedRule(const SurfaceGraph& g, const std::vector<OrientedBox>& boxes,
+                  const BoxMembership& m, const OwnershipOptions& o,
+                  const std::vector<int32_t>* segments)
+      : segments_(o.segment_inside_fraction > 0 ? segments : nullptr),
+        o_(o),
+        inside_(boxes.size()),
+        held_(boxes.size(), 0.0) {
+    if (!segments_) return;
+    SL_CHECK(static_cast<int>(segments_->size()) == g.size());
+    for (int t = 0; t < g.size(); ++t) {
+      const int s = (*segments_)[t];
+      if (s < 0) continue;
+      const Eigen::Vector3d c = g.centroid[t].cast<double>();
+      bool in_a_box = false;
+      for (const int k : m.in_reach[t]) {
+        if (!boxes[k].Contains(c)) continue;
+        inside_[k][s] += g.area[t];
+        held_[k] += g.area[t];
+        in_a_box = true;
+      }
+      if (!in_a_box) free_[s] += g.area[t];
+    }
+  }
+
+  bool MaySeed(int t, int k) const {
+    if (!segments_) return true;
+    const int s = (*segments_)[t];
+    if (s < 0) return true;
+    const auto in = inside_[k].find(s);
+    const double inside = in == inside_[k].end() ? 0.0 : in->second;
+    if (inside >= o_.segment_share * held_[k]) return true;
+    const auto out = free_.find(s);
+    const double free = out == free_.end() ? 0.0 : out->second;
+    return inside >= o_.segment_inside_fraction * (inside + free);
+  }
+
+ private:
+  const std::vector<int32_t>* segments_;
+  const OwnershipOptions& o_;
+  std::vector<std::unordered_map<int, double>> inside_;  // per box: segment -> area inside it
+  std::vector<double> held_;                             // per box: segmented area inside it
+  std::unordered_map<int, double> free_;                 // segment -> area inside no box
+};
+
 class OwnerFlood {
  public:
   OwnerFlood(const SurfaceGraph& graph, const std::vector<int32_t>& support,
@@ -345,6 +394,12 @@ void OwnershipOptions::Validate() const {
     throw OptionError("base_below_m", "metres in 0..0.2");
   if (!(base_object_height_m >= 0 && base_object_height_m <= 1))
     throw OptionError("base_object_height_m", "metres in 0..1");
+  if (!(segment_inside_fraction >= 0 && segment_inside_fraction <= 1))
+    throw OptionError("segment_inside_fraction", "a fraction in 0..1");
+  if (!(segment_share >= 0 && segment_share <= 1))
+    throw OptionError("segment_share", "a fraction in 0..1");
+  if (!(segment_level >= 0 && segment_level <= 100))
+    throw OptionError("segment_level", "a merge level in 0..100");
 }
 
 OrientedBox BoxReach(const OrientedBox& box, const OwnershipOptions& options) {
@@ -361,19 +416,23 @@ OrientedBox BoxReach(const OrientedBox& box, const OwnershipOptions& options) {
 
 std::vector<int32_t> OwnSurfaces(const SurfaceGraph& graph, const std::vector<int32_t>& support,
                                  const std::vector<OrientedBox>& boxes,
-                                 const OwnershipOptions& options) {
+                                 const OwnershipOptions& options,
+                                 const std::vector<int32_t>* segments) {
   options.Validate();
   SL_CHECK(static_cast<int>(support.size()) == graph.size());
   BoxMembership membership = FindMembership(graph, boxes, options);
   ExcludeBases(graph, support, boxes, options, &membership);
   const std::vector<char> nested = NestedBoxes(graph, support, membership, boxes.size(), options);
+  const SegmentSeedRule segment_rule(graph, boxes, membership, options, segments);
   OwnerFlood flood(graph, support, membership, options);
   for (int t = 0; t < graph.size(); ++t) {
     const int k = membership.smallest_box[t];
     if (support[t] >= 0 || membership.in_reach[t].empty())
       flood.Seed(t, kBackground);
-    else if (k >= 0 && (Exclusive(membership, t) ||
-                        (nested[k] && !NearBase(graph, membership, k, t, options))))
+    else if (k >= 0 &&
+             (Exclusive(membership, t) ||
+              (nested[k] && !NearBase(graph, membership, k, t, options))) &&
+             segment_rule.MaySeed(t, k))
       flood.Seed(t, k);
   }
   std::vector<int32_t> owner = flood.Run();

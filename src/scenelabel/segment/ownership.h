@@ -62,6 +62,16 @@ struct OwnershipOptions {
   // below it: where its object meets what it stands on (the rounded valley of the fused mesh, the
   // top's edge beside the foot), the flood decides, not the loose box's outline. 0: it seeds there.
   double base_clear_m = 0.015;
+  // A box seeds nothing of a scene segment (scene_segments.h: the surface split at its creases
+  // and colour edges, merged up to segment_level) that lies mostly outside every box (its area
+  // inside this box is less than segment_inside_fraction of that area plus its area inside no
+  // box) and is a small part of what the box holds (less than segment_share of it): the wall of
+  // an unannotated container or block that a loose box clips. The flood may still bring such a
+  // surface in where it continues the object's own. segment_inside_fraction 0 turns this off
+  // (and OwnSurfaces needs no segments).
+  double segment_inside_fraction = 0.5;
+  double segment_share = 0.25;
+  double segment_level = 1.0;
 
   void Validate() const;  // throws OptionError naming the field
 };
@@ -70,9 +80,12 @@ struct OwnershipOptions {
 OrientedBox BoxReach(const OrientedBox& box, const OwnershipOptions& options);
 
 // Owner per triangle: a box index, or -1 for the background. `support` holds per triangle a
-// support surface index or -1 (support_surfaces.h).
+// support surface index or -1 (support_surfaces.h). `segments`, when given, holds per triangle
+// its scene segment at options.segment_level (SceneSegments::NodesAt), -1 for none; without it the
+// segment rule is off.
 std::vector<int32_t> OwnSurfaces(const SurfaceGraph& graph, const std::vector<int32_t>& support,
                                  const std::vector<OrientedBox>& boxes,
-                                 const OwnershipOptions& options = {});
+                                 const OwnershipOptions& options = {},
+                                 const std::vector<int32_t>* segments = nullptr);
 
 }  // namespace scenelabel

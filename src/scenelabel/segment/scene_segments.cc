@@ -209,6 +209,20 @@ int SceneSegments::NodeAt(int triangle, double level) const {
   return n;
 }
 
+std::vector<int32_t> SceneSegments::NodesAt(double level) const {
+  // A parent comes after its children, so from the last node down each node's answer is its
+  // parent's, or itself where the parent merged above the level.
+  std::vector<int32_t> at(nodes.size());
+  for (int n = static_cast<int>(nodes.size()) - 1; n >= 0; --n) {
+    const int p = nodes[n].parent;
+    at[n] = p >= 0 && nodes[p].level <= level ? at[p] : n;
+  }
+  at.resize(support.size());
+  for (size_t t = 0; t < support.size(); ++t)
+    if (support[t] >= 0) at[t] = -1;
+  return at;
+}
+
 std::vector<int> SceneSegments::Ancestors(int triangle) const {
   std::vector<int> chain;
   if (triangle < 0 || triangle >= static_cast<int>(support.size())) return chain;

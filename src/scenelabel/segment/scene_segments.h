@@ -59,6 +59,8 @@ struct SceneSegments {
   // The largest ancestor of triangle t (itself included) whose level is at most `level`; -1 for
   // support.
   int NodeAt(int triangle, double level) const;
+  // NodeAt(t, level) for every triangle t, in one pass over the hierarchy.
+  std::vector<int32_t> NodesAt(double level) const;
   // The chain from triangle t's leaf up to its root.
   std::vector<int> Ancestors(int triangle) const;
   // Every triangle under node n.

@@ -317,6 +317,61 @@ TEST(OwnSurfaces, ALooseBoxOnAnotherObjectKeepsOffItsTopAndSides) {
   EXPECT_GT(shares(0, defaults.base_below_m).lower_top, none + 0.1);
 }
 
+// A block (30 cm, 20 cm tall, red) and, 3 cm from its corner, an unannotated round container
+// (30 cm across, 15 cm tall, its wall 1.5 cm thick, tan). The block's loose box reaches 5 cm
+// towards the container, over a piece of its wall.
+const Block kClipped{-0.30f, 0.0f, -0.15f, 0.15f, 0.20f};
+const Eigen::Vector2f kContainerCentre(0.15f, 0.25f);
+
+float ContainerWall(float x, float z) {
+  const float r = (Eigen::Vector2f(x, z) - kContainerCentre).norm();
+  return r <= 0.15f && r >= 0.135f ? 0.15f : 0.0f;
+}
+
+// The shares (by area) of the block's surface its box owns, and of the container's walls it owns.
+std::pair<double, double> ClippedContainerOwned(const OwnershipOptions& options) {
+  const Mesh mesh = HeightField(
+      [](float x, float z) { return kClipped.Holds(x, z) ? kClipped.height : ContainerWall(x, z); },
+      [](float x, float z) {
+        if (kClipped.Holds(x, z)) return Eigen::Vector3f(0.8f, 0.2f, 0.2f);
+        if (ContainerWall(x, z) > 0) return Eigen::Vector3f(0.6f, 0.45f, 0.3f);
+        return Eigen::Vector3f(0.5f, 0.5f, 0.5f);
+      },
+      -0.6f, 0.6f, -0.6f, 0.6f, 0.005f);
+  const SurfaceGraph g = BuildSurfaceGraph(mesh);
+  const std::vector<OrientedBox> boxes = {AxisBox({-0.32, -0.01, -0.17}, {0.05, 0.22, 0.17})};
+  const SupportSurfaces support = FindSupportSurfaces(g, Reach(boxes));
+  const std::vector<int32_t> segments = SegmentScene(g).NodesAt(options.segment_level);
+  const std::vector<int32_t> owner = OwnSurfaces(g, support.surface, boxes, options, &segments);
+  double block = 0, block_owned = 0, walls = 0, walls_owned = 0;
+  for (int t = 0; t < g.size(); ++t) {
+    const Eigen::Vector3f& c = g.centroid[t];
+    if (c.y() < 0.005f) continue;
+    const bool own = owner[t] == 0;
+    if (kClipped.Holds(c.x(), c.z()) || Distance(kClipped, c.x(), c.z()) < 0.004f) {
+      block += g.area[t];
+      block_owned += own ? g.area[t] : 0.0;
+    } else if ((Eigen::Vector2f(c.x(), c.z()) - kContainerCentre).norm() < 0.154f) {
+      walls += g.area[t];
+      walls_owned += own ? g.area[t] : 0.0;
+    }
+  }
+  return {block_owned / block, walls_owned / walls};
+}
+
+TEST(OwnSurfaces, ALooseBoxDoesNotSeedTheWallsItClipsOfAnUnannotatedContainer) {
+  const auto [block, walls] = ClippedContainerOwned(OwnershipOptions());
+  EXPECT_GT(block, 0.97);
+  EXPECT_LT(walls, 0.01);
+  // Without the segment rule the box seeds the clipped pieces and floods along the walls as far
+  // as its reach goes.
+  OwnershipOptions off;
+  off.segment_inside_fraction = 0;
+  const auto [block_off, walls_off] = ClippedContainerOwned(off);
+  EXPECT_GT(block_off, 0.97);
+  EXPECT_GT(walls_off, 0.05);
+}
+
 TEST(OwnershipOptions, BadFieldsAreNamed) {
   OwnershipOptions o;
   o.reach_max_m = 0.001;
@@ -334,6 +389,12 @@ TEST(OwnershipOptions, BadFieldsAreNamed) {
   EXPECT_THROW(o.Validate(), OptionError);
   o = OwnershipOptions();
   o.base_below_m = std::nan("");
+  EXPECT_THROW(o.Validate(), OptionError);
+  o = OwnershipOptions();
+  o.segment_inside_fraction = 1.5;
+  EXPECT_THROW(o.Validate(), OptionError);
+  o = OwnershipOptions();
+  o.segment_level = std::nan("");
   EXPECT_THROW(o.Validate(), OptionError);
   SupportSurfaceOptions s;
   s.loose_inlier_m = 0.001;
@@ -376,6 +437,11 @@ TEST(SceneSegments, WithoutBoxesTheFloorIsSupportAndEachBlockIsASegment) {
   EXPECT_LT(of_floor, on_a / 20);   // the floor's triangles at the foot of A's walls
   EXPECT_GT(of_a, on_a * 9 / 10);   // A's top and walls are one segment
   EXPECT_EQ(s.NodeAt(0, 1e9), -1);  // a floor corner: support, in no segment
+  for (const double level : {0.0, 1.0, SegmentFitOptions().level, 1e9}) {  // all at once
+    const std::vector<int32_t> at = s.NodesAt(level);
+    ASSERT_EQ(static_cast<int>(at.size()), g.size());
+    for (int t = 0; t < g.size(); ++t) ASSERT_EQ(at[t], s.NodeAt(t, level)) << t << " " << level;
+  }
   // Higher up, A and B merge: the hierarchy's root holds both.
   const std::vector<int> chain = s.Ancestors(top);
   int both = 0;

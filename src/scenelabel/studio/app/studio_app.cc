@@ -25,6 +25,7 @@
 #include "scenelabel/labels/frame_labeler.h"
 #include "scenelabel/labels/object_geometry.h"
 #include "scenelabel/labels/preview.h"
+#include "scenelabel/segment/scene_segments.h"
 #include "scenelabel/studio/controller.h"
 #include "scenelabel/studio/scene_fit.h"
 #include "scenelabel/studio/studio_input.h"
@@ -736,10 +737,12 @@ class StudioWindow {
     const Annotations& a = document_->annotations();
     if (document_->generation() != preview_generation_) {
       const SupportSurfaceOptions support;
-      if (!preview_graph_)
+      if (!preview_graph_) {
         preview_graph_ = std::make_unique<SurfaceGraph>(BuildSurfaceGraph(scene_mesh_));
-      LabelMesh mesh =
-          SurfaceLabelMesh(scene_mesh_, *preview_graph_, a, &support, OwnershipOptions());
+        preview_segments_ = std::make_unique<SceneSegments>(SegmentScene(*preview_graph_));
+      }
+      LabelMesh mesh = SurfaceLabelMesh(scene_mesh_, *preview_graph_, preview_segments_.get(), a,
+                                        &support, OwnershipOptions());
       labeler_ = mesh.mesh.triangles.empty() ? nullptr
                                              : std::make_unique<FrameLabeler>(std::move(mesh), a);
       if (labeler_) labeler_->SetClipToBox(false);
@@ -940,7 +943,8 @@ class StudioWindow {
   int preview_frame_ = 0;
   PinholeCamera preview_camera_;  // the frame preview's camera (colour, reduced)
   std::unique_ptr<FrameLabeler> labeler_;
-  std::unique_ptr<SurfaceGraph> preview_graph_;  // the scene mesh's, built on first preview
+  std::unique_ptr<SurfaceGraph> preview_graph_;      // the scene mesh's, built on first preview
+  std::unique_ptr<SceneSegments> preview_segments_;  // and its segmentation
   std::optional<OrientedBox> pending_box_;
 };
 
