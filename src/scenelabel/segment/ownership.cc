@@ -241,7 +241,8 @@ bool NearBase(const SurfaceGraph& g, const BoxMembership& m, int k, int t,
 }
 
 // Whether a triangle inside box k may seed it, by OwnershipOptions::segment_*: not where its
-// segment lies mostly outside every box and is a small part of what box k holds.
+// segment lies mostly outside every box and is a small part of what box k holds (never for a
+// thin box).
 class SegmentSeedRule {
  public:
   SegmentSeedRule(const SurfaceGraph& g, const std::vector<OrientedBox>& boxes,
@@ -250,8 +251,14 @@ class SegmentSeedRule {
       : segments_(o.segment_inside_fraction > 0 ? segments : nullptr),
         o_(o),
         inside_(boxes.size()),
-        held_(boxes.size(), 0.0) {
+        held_(boxes.size(), 0.0),
+        thin_(boxes.size(), 0) {
     if (!segments_) return;
+    for (size_t k = 0; k < boxes.size(); ++k) {
+      const int up = UpAxis(boxes[k]);
+      thin_[k] = boxes[k].dimensions[(up + 1) % 3] < o.segment_min_box_m &&
+                 boxes[k].dimensions[(up + 2) % 3] < o.segment_min_box_m;
+    }
     SL_CHECK(static_cast<int>(segments_->size()) == g.size());
     for (int t = 0; t < g.size(); ++t) {
       const int s = (*segments_)[t];
@@ -269,7 +276,7 @@ class SegmentSeedRule {
   }
 
   bool MaySeed(int t, int k) const {
-    if (!segments_) return true;
+    if (!segments_ || thin_[k]) return true;
     const int s = (*segments_)[t];
     if (s < 0) return true;
     const auto in = inside_[k].find(s);
@@ -286,6 +293,7 @@ class SegmentSeedRule {
   std::vector<std::unordered_map<int, double>> inside_;  // per box: segment -> area inside it
   std::vector<double> held_;                             // per box: segmented area inside it
   std::unordered_map<int, double> free_;                 // segment -> area inside no box
+  std::vector<char> thin_;  // per box: narrower than segment_min_box_m, so no rule
 };
 
 class OwnerFlood {
@@ -400,6 +408,8 @@ void OwnershipOptions::Validate() const {
     throw OptionError("segment_share", "a fraction in 0..1");
   if (!(segment_level >= 0 && segment_level <= 100))
     throw OptionError("segment_level", "a merge level in 0..100");
+  if (!(segment_min_box_m >= 0 && segment_min_box_m <= 1))
+    throw OptionError("segment_min_box_m", "metres in 0..1");
 }
 
 OrientedBox BoxReach(const OrientedBox& box, const OwnershipOptions& options) {

@@ -68,10 +68,13 @@ struct OwnershipOptions {
   // box) and is a small part of what the box holds (less than segment_share of it): the wall of
   // an unannotated container or block that a loose box clips. The flood may still bring such a
   // surface in where it continues the object's own. segment_inside_fraction 0 turns this off
-  // (and OwnSurfaces needs no segments).
+  // (and OwnSurfaces needs no segments). A box narrower than segment_min_box_m across both of
+  // its horizontal axes (a 1.5 cm pole's) has no such rule: the 1 cm mesh does not resolve it, and
+  // the pieces of its coarse surface bulge out of the box.
   double segment_inside_fraction = 0.5;
   double segment_share = 0.25;
   double segment_level = 1.0;
+  double segment_min_box_m = 0.03;
 
   void Validate() const;  // throws OptionError naming the field
 };

@@ -396,6 +396,9 @@ TEST(OwnershipOptions, BadFieldsAreNamed) {
   o = OwnershipOptions();
   o.segment_level = std::nan("");
   EXPECT_THROW(o.Validate(), OptionError);
+  o = OwnershipOptions();
+  o.segment_min_box_m = -0.01;
+  EXPECT_THROW(o.Validate(), OptionError);
   SupportSurfaceOptions s;
   s.loose_inlier_m = 0.001;
   EXPECT_THROW(s.Validate(), OptionError);
