@@ -263,15 +263,16 @@ class SegmentSeedRule {
     for (int t = 0; t < g.size(); ++t) {
       const int s = (*segments_)[t];
       if (s < 0) continue;
+      if (m.box_count[t] == 0) {  // in no box (FindMembership counted them)
+        free_[s] += g.area[t];
+        continue;
+      }
       const Eigen::Vector3d c = g.centroid[t].cast<double>();
-      bool in_a_box = false;
       for (const int k : m.in_reach[t]) {
         if (!boxes[k].Contains(c)) continue;
         inside_[k][s] += g.area[t];
         held_[k] += g.area[t];
-        in_a_box = true;
       }
-      if (!in_a_box) free_[s] += g.area[t];
     }
   }
 
