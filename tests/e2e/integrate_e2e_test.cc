@@ -105,6 +105,28 @@ std::string IntegrateE2E::tiny_error_;
 // take tens of minutes over them (see Makefile).
 using IntegrateAccuracyE2E = IntegrateE2E;
 
+// The odometry relocalises half-way: every pose from frame 150 on moves 2.7 cm at once. The frames
+// around the jump stay where they were (without the jump rule, 1.8 cm off: they took a share of
+// the keyframes' correction across it).
+TEST_F(IntegrateAccuracyE2E, AnOdometryJumpIsNotSpreadOverTheFramesAroundIt) {
+  const fs::path scene = CopyScene("jump");
+  const SceneLayout layout(scene);
+  std::vector<FrameRecord> records = ReadFramesCsv(layout.FramesCsv());
+  ASSERT_EQ(records.size(), 300u);
+  for (size_t i = 150; i < records.size(); ++i)
+    records[i].world_from_camera.translation += Eigen::Vector3d(0.025, 0.0, -0.01);
+  WriteFramesCsv(layout.FramesCsv(), records);
+  const CliResult r = RunCli({"integrate", scene.string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const TrajectoryMetrics m =
+      EvaluateTrajectory(ReadTrajectory(scene), ReadTrajectory(layout.GroundTruthFrames()));
+  EXPECT_EQ(m.matched, 300);
+  EXPECT_LT(m.ate_rmse_m, 0.003);
+  EXPECT_LT(m.ate_max_m, 0.005);
+  std::printf("ATE with a 2.7 cm jump %.2f cm, largest error %.2f cm\n", 100 * m.ate_rmse_m,
+              100 * m.ate_max_m);
+}
+
 TEST_F(IntegrateAccuracyE2E, RefinedPosesBeatOdometryAndMeshIsAccurate) {
   const fs::path scene = CopyScene("refine");
   const CliResult r = RunCli({"integrate", scene.string()});
@@ -337,6 +359,8 @@ TEST_F(IntegrateE2E, BadInputGivesOneLineAndNoSceneFolder) {
     // A nested field of the core's options (mapping.keyframe_translation_m) named by its flag.
     ExpectBadInput(scene, "--keyframe-distance", "expected", {"--keyframe-distance", "-1"});
     ExpectBadInput(scene, "--poses", "expected auto", {"--poses", "magic"});
+    ExpectBadInput(scene, "--odometry-jump", "expected", {"--odometry-jump", "-0.01"});
+    ExpectBadInput(scene, "--loop-max-rotation", "expected", {"--loop-max-rotation", "0"});
     // Behind the surface: 0 (the truncation) or 1 voxel up to the truncation.
     ExpectBadInput(scene, "--behind", "expected", {"--behind", "0.5"});
     ExpectBadInput(scene, "--behind", "expected", {"--behind", "5", "--truncation", "4"});

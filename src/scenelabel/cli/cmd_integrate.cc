@@ -30,6 +30,22 @@ void AddFusionOptions(CLI::App* cmd, TsdfOptions* tsdf) {
       ->capture_default_str();
 }
 
+// How the poses are estimated: registration, loop closures, keyframes, the odometry's jumps.
+void AddMappingOptions(CLI::App* cmd, MappingOptions* mapping) {
+  cmd->add_flag("--geometric", mapping->geometric_only,
+                "Register by geometry only (ICP), even when there is colour");
+  cmd->add_option("--loop-max-rotation", mapping->loop_max_rotation_deg,
+                  "Refine: no loop closure between views turned further apart, degrees")
+      ->capture_default_str();
+  cmd->add_option("--odometry-jump", mapping->odometry_jump_m,
+                  "Refine: a step of the odometry this far off its neighbours is a "
+                  "relocalisation jump, metres (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--keyframe-distance", mapping->keyframe_translation_m,
+                  "New keyframe after this many metres")
+      ->capture_default_str();
+}
+
 }  // namespace
 
 void AddIntegrateCommand(CLI::App& app) {
@@ -52,12 +68,8 @@ void AddIntegrateCommand(CLI::App& app) {
                   "refine | slam")
       ->capture_default_str();
   cmd->add_flag("--skip-mapping", args->skip_mapping, "Use the poses of frames.csv as they are");
-  cmd->add_flag("--geometric", o.mapping.geometric_only,
-                "Register by geometry only (ICP), even when there is colour");
   cmd->add_flag("--no-loop-closure", args->no_loops, "Register consecutive keyframes only");
-  cmd->add_option("--keyframe-distance", o.mapping.keyframe_translation_m,
-                  "New keyframe after this many metres")
-      ->capture_default_str();
+  AddMappingOptions(cmd, &o.mapping);
   CLI::Option* voxel = cmd->add_option(
       "--voxel-size", o.tsdf.voxel_size,
       "TSDF voxel size, metres (default: 0.5 % of the median depth, clamped to 0.003..0.01)");
@@ -91,6 +103,8 @@ void AddIntegrateCommand(CLI::App& app) {
                               {"tsdf.min_depth", "--min-depth"},
                               {"frames.confidence_threshold", "--confidence"},
                               {"mapping.keyframe_translation_m", "--keyframe-distance"},
+                              {"mapping.loop_max_rotation_deg", "--loop-max-rotation"},
+                              {"mapping.odometry_jump_m", "--odometry-jump"},
                               {"min_weight", "--min-weight"},
                               {"fuse_every", "--fuse-every"}});
     for (const std::string& path : args->paths) {

@@ -53,8 +53,11 @@ void MappingOptions::Validate() const {
                                     {"min_overlap", min_overlap}}) {
     if (!(value >= 0 && value <= 1)) throw OptionError(name, "a fraction in 0..1");
   }
+  if (!(loop_max_rotation_deg > 0 && loop_max_rotation_deg <= 180))
+    throw OptionError("loop_max_rotation_deg", "degrees in (0, 180]");
   for (const auto& [name, value] : {std::pair{"max_rmse_m", max_rmse_m},
                                     {"registration_sigma_m", registration_sigma_m},
+                                    {"refine_registration_sigma_m", refine_registration_sigma_m},
                                     {"odometry_sigma_m", odometry_sigma_m},
                                     {"odometry_sigma_deg", odometry_sigma_deg},
                                     {"gravity_sigma_deg", gravity_sigma_deg}}) {
@@ -64,6 +67,8 @@ void MappingOptions::Validate() const {
     throw OptionError("odometry_sigma_per_m", "a number >= 0");
   if (!(odometry_sigma_deg_per_m >= 0 && std::isfinite(odometry_sigma_deg_per_m)))
     throw OptionError("odometry_sigma_deg_per_m", "a number >= 0");
+  if (!(odometry_jump_m >= 0 && std::isfinite(odometry_jump_m)))
+    throw OptionError("odometry_jump_m", "metres >= 0 (0 = off)");
   ValidateNested("registration", [this] { registration.Validate(); });
 }
 
@@ -139,8 +144,26 @@ class Mapper {
     out_.dropped_reason.assign(n_, "");
     for (int i = 0; i < n_; ++i) out_.world_from_camera[i] = records_[i].world_from_camera;
     prior_ = out_.world_from_camera;
+    FindOdometryJumps();
     anchor_.assign(n_, -1);
     anchor_from_frame_.resize(n_);
+  }
+
+  void FindOdometryJumps() {
+    if (options_.odometry_jump_m <= 0 || frames_.info().pose_source != PoseSource::kOdometry) {
+      jump_.assign(std::max(0, n_ - 1), 0.0);
+      return;
+    }
+    std::vector<Rigid3d> odometry(n_);
+    for (int i = 0; i < n_; ++i) odometry[i] = records_[i].world_from_camera;
+    jump_ = scenelabel::FindOdometryJumps(odometry, options_.odometry_jump_m);
+  }
+
+  // The jumps in the odometry from frame a to frame b (a < b), summed.
+  double JumpsBetween(int a, int b) const {
+    double sum = 0.0;
+    for (int i = a; i < b; ++i) sum += jump_[i];
+    return sum;
   }
 
   // Auto: refine device odometry, track when the scene has no poses, keep ground truth. Returns
@@ -337,6 +360,10 @@ class Mapper {
       std::vector<std::pair<int, double>> scored;
       for (int a = 0; a + 1 < b; ++a) {
         const Rigid3d guess = prior_[kf_[b]].Inverse() * prior_[kf_[a]];
+        if (mode_ == PoseMode::kRefine &&
+            RotationAngle(guess.rotation, Eigen::Quaterniond::Identity()) >
+                options_.loop_max_rotation_deg * kDeg)
+          continue;
         const AlignmentStats s = MeasureAlignment(kf_frames_[a], kf_frames_[b], guess, 0.1, 8);
         if (s.overlap * s.fitness >= options_.min_candidate_overlap)
           scored.emplace_back(a, s.overlap);
@@ -467,8 +494,10 @@ class Mapper {
       e.source = jobs_[j].a;
       e.target = jobs_[j].b;
       e.target_from_source = jobs_[j].result.target_from_source;
-      e.sqrt_information = SqrtInformationFromRegistration(jobs_[j].result.information,
-                                                           options_.registration_sigma_m);
+      e.sqrt_information = SqrtInformationFromRegistration(
+          jobs_[j].result.information, mode_ == PoseMode::kRefine
+                                           ? options_.refine_registration_sigma_m
+                                           : options_.registration_sigma_m);
       e.robust = !(mode_ == PoseMode::kSlam && jobs_[j].kind == "sequential");
       edge_of_job_[j] = static_cast<int>(graph_.edges.size());
       graph_.edges.push_back(e);
@@ -485,7 +514,8 @@ class Mapper {
       const double d = e.target_from_source.translation.norm();
       e.sqrt_information = SqrtInformationFromSigmas(
           (options_.odometry_sigma_deg + options_.odometry_sigma_deg_per_m * d) * kDeg,
-          options_.odometry_sigma_m + options_.odometry_sigma_per_m * d);
+          options_.odometry_sigma_m + options_.odometry_sigma_per_m * d +
+              JumpsBetween(kf_[k - 1], kf_[k]));
       graph_.edges.push_back(e);
     }
     if (frames_.info().gravity_aligned) {
@@ -558,7 +588,10 @@ class Mapper {
       while (k + 1 < num_kf && kf_[k + 1] <= i) ++k;
       Rigid3d c = correction[k];
       if (i > kf_[k] && k + 1 < num_kf) {
-        const double s = double(i - kf_[k]) / double(kf_[k + 1] - kf_[k]);
+        // Linear in time; across a jump, a step at the jump.
+        const double jumps = JumpsBetween(kf_[k], kf_[k + 1]);
+        const double s = jumps > 0 ? JumpsBetween(kf_[k], i) / jumps
+                                   : double(i - kf_[k]) / double(kf_[k + 1] - kf_[k]);
         c = Interpolate(correction[k], correction[k + 1], s);
       } else if (i < kf_[0]) {
         c = correction[0];
@@ -607,6 +640,7 @@ class Mapper {
   Rigid3d kf_from_previous_;
   int lost_in_a_row_ = 0;
   std::vector<Rigid3d> prior_;  // the graph's initial poses
+  std::vector<double> jump_;    // per step of the odometry (FindOdometryJumps)
   std::vector<PairJob> jobs_;
   PoseGraph graph_;
   std::vector<int> edge_of_job_;
@@ -614,6 +648,22 @@ class Mapper {
 };
 
 }  // namespace
+
+std::vector<double> FindOdometryJumps(const std::vector<Rigid3d>& world_from_camera,
+                                      double threshold_m) {
+  const int n = static_cast<int>(world_from_camera.size());
+  std::vector<double> jump(std::max(0, n - 1), 0.0);
+  auto step = [&](int i) {
+    return world_from_camera[i + 1].translation - world_from_camera[i].translation;
+  };
+  std::vector<double> excess(jump.size(), 0.0);
+  for (int i = 1; i + 2 < n; ++i) excess[i] = (step(i) - 0.5 * (step(i - 1) + step(i + 1))).norm();
+  for (int i = 1; i + 2 < n; ++i) {
+    if (excess[i] > threshold_m && excess[i] >= excess[i - 1] && excess[i] >= excess[i + 1])
+      jump[i] = excess[i];
+  }
+  return jump;
+}
 
 MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& options) {
   options.Validate();

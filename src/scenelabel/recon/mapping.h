@@ -25,6 +25,11 @@ struct MappingOptions {
   int keyframe_max_gap = 30;  // frames
   bool loop_closure = true;
   int loop_candidates_per_keyframe = 6;
+  // Refine: no loop candidate between views turned further apart than this. Wide-baseline
+  // registrations of phone depth carry errors of centimetres that agree with each other, so the
+  // graph cannot prune them (clutter dev seed 1007: 30 mm median beyond 40 degrees, against
+  // 0.4 mm under 10).
+  double loop_max_rotation_deg = 35.0;
   double min_candidate_overlap = 0.3;
   bool use_features = true;  // ORB + PnP when registration from the prior fails, and for
                              // appearance loop candidates
@@ -34,10 +39,16 @@ struct MappingOptions {
   double min_overlap = 0.25;
   double max_rmse_m = 0.012;
   // Weights of the pose graph.
-  double registration_sigma_m = 0.003;
+  double registration_sigma_m = 0.003;                           // tracking from scratch
+  double refine_registration_sigma_m = 0.001;                    // refining device odometry
   double odometry_sigma_m = 0.002, odometry_sigma_per_m = 0.02;  // translation
   double odometry_sigma_deg = 0.1, odometry_sigma_deg_per_m = 1.0;
   double gravity_sigma_deg = 0.2;
+  // A relocalisation jump of the device odometry: a step between two frames that differs from
+  // its neighbours' steps by more than this. The odometry edge across it loses that much
+  // confidence, and the frames between two keyframes take the correction up to the jump from the
+  // keyframe before it and after the jump from the keyframe after it. 0 turns it off.
+  double odometry_jump_m = 0.005;
   RegistrationOptions registration;
 
   void Validate() const;  // throws OptionError naming the field
@@ -63,6 +74,13 @@ struct MappingResult {
   double max_correction_m = 0.0;  // largest change of a camera position against the input pose
   std::vector<RgbdFrame> keyframe_frames;  // working frames of the keyframes (for scoring)
 };
+
+// Relocalisation jumps of device odometry: per step from frame i to i + 1, the jump's size in
+// metres, or 0. A step is a jump where it differs from the mean of the steps before and after it
+// by more than threshold_m and by more than its neighbours do (a jump makes those two differ by
+// half as much). Hand motion changes the step by about a millimetre a frame at most.
+std::vector<double> FindOdometryJumps(const std::vector<Rigid3d>& world_from_camera,
+                                      double threshold_m);
 
 MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& options);
 

@@ -180,11 +180,50 @@ TEST(MappingOptions, DefaultsPassAndEachFieldIsNamed) {
   o.gravity_sigma_deg = 0;
   EXPECT_EQ(FieldRejected(o), "gravity_sigma_deg");
   o = MappingOptions();
+  o.odometry_jump_m = -0.01;
+  EXPECT_EQ(FieldRejected(o), "odometry_jump_m");
+  o = MappingOptions();
+  o.loop_max_rotation_deg = 0;
+  EXPECT_EQ(FieldRejected(o), "loop_max_rotation_deg");
+  o = MappingOptions();
+  o.refine_registration_sigma_m = std::nan("");
+  EXPECT_EQ(FieldRejected(o), "refine_registration_sigma_m");
+  o = MappingOptions();
   o.registration.iterations = {};
   EXPECT_EQ(FieldRejected(o), "registration.iterations");
   o = MappingOptions();
   o.registration.max_depth = o.registration.min_depth;
   EXPECT_EQ(FieldRejected(o), "registration.max_depth");
+}
+
+// A hand-held path (2 cm a frame, curving and speeding up, 1 mm of noise) with two jumps: each
+// is found at its step with its size, and nothing else is.
+TEST(FindOdometryJumps, FindsEachJumpAtItsStepAndNothingInSmoothMotion) {
+  std::vector<Rigid3d> poses;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.0003);
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 200; ++i) {
+    const double a = 0.02 * i, speed = 0.015 + 0.01 * std::sin(0.05 * i);
+    p += speed * Eigen::Vector3d(std::cos(a), 0.1 * std::sin(3 * a), std::sin(a)) +
+         Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    if (i == 60) p += Eigen::Vector3d(0.012, 0.0, -0.004);    // the step 59 -> 60
+    if (i == 150) p += Eigen::Vector3d(-0.02, 0.005, 0.018);  // the step 149 -> 150
+    poses.emplace_back(Eigen::Quaterniond::Identity(), p);
+  }
+  const std::vector<double> jumps = FindOdometryJumps(poses, 0.005);
+  ASSERT_EQ(jumps.size(), 199u);
+  for (int i = 0; i < 199; ++i) {
+    if (i == 59) {
+      EXPECT_NEAR(jumps[i], std::hypot(0.012, 0.004), 0.003);
+    } else if (i == 149) {
+      EXPECT_NEAR(jumps[i], std::sqrt(0.02 * 0.02 + 0.005 * 0.005 + 0.018 * 0.018), 0.003);
+    } else {
+      EXPECT_EQ(jumps[i], 0.0) << "step " << i;
+    }
+  }
+  // Fewer than four poses have no step with neighbours on both sides.
+  EXPECT_EQ(FindOdometryJumps({poses[0], poses[1], poses[2]}, 0.005), std::vector<double>(2, 0.0));
 }
 
 TEST(IntegrateOptions, NestedFieldsArePrefixed) {
