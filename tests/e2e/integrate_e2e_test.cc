@@ -361,6 +361,7 @@ TEST_F(IntegrateE2E, BadInputGivesOneLineAndNoSceneFolder) {
     ExpectBadInput(scene, "--poses", "expected auto", {"--poses", "magic"});
     ExpectBadInput(scene, "--odometry-jump", "expected", {"--odometry-jump", "-0.01"});
     ExpectBadInput(scene, "--loop-max-rotation", "expected", {"--loop-max-rotation", "0"});
+    ExpectBadInput(scene, "--wide-loops", "expected", {"--wide-loops", "-1"});
     // Behind the surface: 0 (the truncation) or 1 voxel up to the truncation.
     ExpectBadInput(scene, "--behind", "expected", {"--behind", "0.5"});
     ExpectBadInput(scene, "--behind", "expected", {"--behind", "5", "--truncation", "4"});

@@ -37,6 +37,10 @@ void AddMappingOptions(CLI::App* cmd, MappingOptions* mapping) {
   cmd->add_option("--loop-max-rotation", mapping->loop_max_rotation_deg,
                   "Refine: no loop closure between views turned further apart, degrees")
       ->capture_default_str();
+  cmd->add_option("--wide-loops", mapping->wide_loops_per_keyframe,
+                  "Refine: also register up to this many wider loop closures per keyframe, each "
+                  "kept only where the graph without them agrees to 1 cm")
+      ->capture_default_str();
   cmd->add_option("--odometry-jump", mapping->odometry_jump_m,
                   "Refine: a step of the odometry this far off its neighbours is a "
                   "relocalisation jump, metres (0 = off)")
@@ -105,6 +109,7 @@ void AddIntegrateCommand(CLI::App& app) {
                               {"mapping.keyframe_translation_m", "--keyframe-distance"},
                               {"mapping.loop_max_rotation_deg", "--loop-max-rotation"},
                               {"mapping.odometry_jump_m", "--odometry-jump"},
+                              {"mapping.wide_loops_per_keyframe", "--wide-loops"},
                               {"min_weight", "--min-weight"},
                               {"fuse_every", "--fuse-every"}});
     for (const std::string& path : args->paths) {

@@ -55,6 +55,9 @@ void MappingOptions::Validate() const {
   }
   if (!(loop_max_rotation_deg > 0 && loop_max_rotation_deg <= 180))
     throw OptionError("loop_max_rotation_deg", "degrees in (0, 180]");
+  if (wide_loops_per_keyframe < 0) throw OptionError("wide_loops_per_keyframe", "an integer >= 0");
+  if (!(wide_loop_gate_m > 0 && std::isfinite(wide_loop_gate_m)))
+    throw OptionError("wide_loop_gate_m", "metres > 0");
   for (const auto& [name, value] : {std::pair{"max_rmse_m", max_rmse_m},
                                     {"registration_sigma_m", registration_sigma_m},
                                     {"refine_registration_sigma_m", refine_registration_sigma_m},
@@ -96,6 +99,7 @@ struct PairJob {
   Rigid3d init;  // target_from_source guess
   RegistrationResult result;
   bool accepted = false;
+  bool wide = false;  // a loop between views turned further apart than loop_max_rotation_deg
   std::string reason;
 };
 
@@ -129,6 +133,7 @@ class Mapper {
     const auto t_graph = Clock::now();
     BuildPoseGraph();
     SolveAndPrune();
+    AddVerifiedWideLoops();
     out_.seconds_graph = Since(t_graph);
     ReportEdges();
     PlaceFrames();
@@ -352,37 +357,45 @@ class Mapper {
   }
 
   // Loop closure candidates: earlier keyframes that the prior says overlap this one, the oldest
-  // first (the longest loops), spread apart.
+  // first (the longest loops), spread apart; when refining, those seen from a direction turned
+  // further than loop_max_rotation_deg are wide (verified against the graph before they count).
   void AddProximityCandidates() {
     const int num_kf = NumKeyframes();
     if (!options_.loop_closure || num_kf <= 2) return;
     for (int b = 2; b < num_kf; ++b) {
-      std::vector<std::pair<int, double>> scored;
+      std::vector<int> near_view, wide_view;
       for (int a = 0; a + 1 < b; ++a) {
         const Rigid3d guess = prior_[kf_[b]].Inverse() * prior_[kf_[a]];
-        if (mode_ == PoseMode::kRefine &&
-            RotationAngle(guess.rotation, Eigen::Quaterniond::Identity()) >
-                options_.loop_max_rotation_deg * kDeg)
-          continue;
+        const bool wide = mode_ == PoseMode::kRefine &&
+                          RotationAngle(guess.rotation, Eigen::Quaterniond::Identity()) >
+                              options_.loop_max_rotation_deg * kDeg;
+        if (wide && options_.wide_loops_per_keyframe == 0) continue;
         const AlignmentStats s = MeasureAlignment(kf_frames_[a], kf_frames_[b], guess, 0.1, 8);
         if (s.overlap * s.fitness >= options_.min_candidate_overlap)
-          scored.emplace_back(a, s.overlap);
+          (wide ? wide_view : near_view).push_back(a);
       }
-      std::vector<int> chosen;
-      for (const auto& [a, score] : scored) {
-        if (static_cast<int>(chosen.size()) >= options_.loop_candidates_per_keyframe) break;
-        if (a == b - 1) continue;
-        bool near = false;
-        for (int c : chosen) near = near || std::abs(c - a) < 3;
-        if (near) continue;
-        chosen.push_back(a);
-        PairJob job;
-        job.a = a;
-        job.b = b;
-        job.kind = "proximity";
-        job.init = prior_[kf_[b]].Inverse() * prior_[kf_[a]];
-        jobs_.push_back(job);
-      }
+      AddCandidates(b, near_view, options_.loop_candidates_per_keyframe, false);
+      AddCandidates(b, wide_view, options_.wide_loops_per_keyframe, true);
+    }
+  }
+
+  // Up to `count` of keyframe b's candidates, the oldest first, at least three keyframes apart.
+  void AddCandidates(int b, const std::vector<int>& candidates, int count, bool wide) {
+    std::vector<int> chosen;
+    for (int a : candidates) {
+      if (static_cast<int>(chosen.size()) >= count) break;
+      if (a == b - 1) continue;
+      bool near = false;
+      for (int c : chosen) near = near || std::abs(c - a) < 3;
+      if (near) continue;
+      chosen.push_back(a);
+      PairJob job;
+      job.a = a;
+      job.b = b;
+      job.kind = wide ? "proximity-wide" : "proximity";
+      job.wide = wide;
+      job.init = prior_[kf_[b]].Inverse() * prior_[kf_[a]];
+      jobs_.push_back(job);
     }
   }
 
@@ -489,19 +502,46 @@ class Mapper {
     edge_of_job_.assign(jobs_.size(), -1);
     if (mode_ == PoseMode::kRefine) AddOdometryEdges();
     for (size_t j = 0; j < jobs_.size(); ++j) {
-      if (!jobs_[j].accepted) continue;
-      PoseGraphEdge e;
-      e.source = jobs_[j].a;
-      e.target = jobs_[j].b;
-      e.target_from_source = jobs_[j].result.target_from_source;
-      e.sqrt_information = SqrtInformationFromRegistration(
-          jobs_[j].result.information, mode_ == PoseMode::kRefine
-                                           ? options_.refine_registration_sigma_m
-                                           : options_.registration_sigma_m);
-      e.robust = !(mode_ == PoseMode::kSlam && jobs_[j].kind == "sequential");
-      edge_of_job_[j] = static_cast<int>(graph_.edges.size());
-      graph_.edges.push_back(e);
+      if (!jobs_[j].accepted || jobs_[j].wide) continue;
+      AddRegistrationEdge(j);
     }
+  }
+
+  void AddRegistrationEdge(size_t j) {
+    PoseGraphEdge e;
+    e.source = jobs_[j].a;
+    e.target = jobs_[j].b;
+    e.target_from_source = jobs_[j].result.target_from_source;
+    e.sqrt_information = SqrtInformationFromRegistration(jobs_[j].result.information,
+                                                         mode_ == PoseMode::kRefine
+                                                             ? options_.refine_registration_sigma_m
+                                                             : options_.registration_sigma_m);
+    e.robust = !(mode_ == PoseMode::kSlam && jobs_[j].kind == "sequential");
+    edge_of_job_[j] = static_cast<int>(graph_.edges.size());
+    graph_.edges.push_back(e);
+  }
+
+  // Wide loops (refine), kept out of the first solution, join the graph where they agree with it
+  // to within wide_loop_gate_m and half a degree; then the graph is solved again.
+  void AddVerifiedWideLoops() {
+    bool added = false;
+    const double gate = options_.wide_loop_gate_m;
+    for (size_t j = 0; j < jobs_.size(); ++j) {
+      PairJob& job = jobs_[j];
+      if (!job.wide || !job.accepted) continue;
+      const Rigid3d predicted =
+          graph_.world_from_node[job.b].Inverse() * graph_.world_from_node[job.a];
+      const Rigid3d dev = predicted.Inverse() * job.result.target_from_source;
+      if (dev.translation.norm() > gate ||
+          RotationAngle(dev.rotation, Eigen::Quaterniond::Identity()) > 0.5 * kDeg) {
+        job.accepted = false;
+        job.reason = "disagrees with the graph without it";
+        continue;
+      }
+      AddRegistrationEdge(j);
+      added = true;
+    }
+    if (added) SolveAndPrune();
   }
 
   void AddOdometryEdges() {

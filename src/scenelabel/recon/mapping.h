@@ -25,11 +25,15 @@ struct MappingOptions {
   int keyframe_max_gap = 30;  // frames
   bool loop_closure = true;
   int loop_candidates_per_keyframe = 6;
-  // Refine: no loop candidate between views turned further apart than this. Wide-baseline
-  // registrations of phone depth carry errors of centimetres that agree with each other, so the
-  // graph cannot prune them (clutter dev seed 1007: 30 mm median beyond 40 degrees, against
-  // 0.4 mm under 10).
+  // Refine: loop candidates between views turned further apart than this are wide. Wide-baseline
+  // registrations of phone depth can carry errors of centimetres that agree with each other, so
+  // the graph cannot prune them (clutter dev seed 1007: 30 mm median beyond 40 degrees, against
+  // 0.4 mm under 10). Up to wide_loops_per_keyframe of them per keyframe are registered, kept out
+  // of the first solution, and added where they agree with it to within wide_loop_gate_m (off by
+  // default: better on the clutter benchmark's dev seeds, not on its test seeds).
   double loop_max_rotation_deg = 35.0;
+  int wide_loops_per_keyframe = 0;
+  double wide_loop_gate_m = 0.01;
   double min_candidate_overlap = 0.3;
   bool use_features = true;  // ORB + PnP when registration from the prior fails, and for
                              // appearance loop candidates

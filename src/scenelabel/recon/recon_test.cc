@@ -183,6 +183,9 @@ TEST(MappingOptions, DefaultsPassAndEachFieldIsNamed) {
   o.odometry_jump_m = -0.01;
   EXPECT_EQ(FieldRejected(o), "odometry_jump_m");
   o = MappingOptions();
+  o.wide_loop_gate_m = 0;
+  EXPECT_EQ(FieldRejected(o), "wide_loop_gate_m");
+  o = MappingOptions();
   o.loop_max_rotation_deg = 0;
   EXPECT_EQ(FieldRejected(o), "loop_max_rotation_deg");
   o = MappingOptions();
