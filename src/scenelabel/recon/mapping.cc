@@ -149,19 +149,23 @@ class Mapper {
     out_.dropped_reason.assign(n_, "");
     for (int i = 0; i < n_; ++i) out_.world_from_camera[i] = records_[i].world_from_camera;
     prior_ = out_.world_from_camera;
-    FindOdometryJumps();
+    FindJumps();
     anchor_.assign(n_, -1);
     anchor_from_frame_.resize(n_);
   }
 
-  void FindOdometryJumps() {
+  void FindJumps() {
     if (options_.odometry_jump_m <= 0 || frames_.info().pose_source != PoseSource::kOdometry) {
       jump_.assign(std::max(0, n_ - 1), 0.0);
       return;
     }
     std::vector<Rigid3d> odometry(n_);
-    for (int i = 0; i < n_; ++i) odometry[i] = records_[i].world_from_camera;
-    jump_ = scenelabel::FindOdometryJumps(odometry, options_.odometry_jump_m);
+    std::vector<double> timestamps(n_);
+    for (int i = 0; i < n_; ++i) {
+      odometry[i] = records_[i].world_from_camera;
+      timestamps[i] = records_[i].timestamp;
+    }
+    jump_ = FindOdometryJumps(odometry, timestamps, options_.odometry_jump_m);
   }
 
   // The jumps in the odometry from frame a to frame b (a < b), summed.
@@ -680,7 +684,7 @@ class Mapper {
   Rigid3d kf_from_previous_;
   int lost_in_a_row_ = 0;
   std::vector<Rigid3d> prior_;  // the graph's initial poses
-  std::vector<double> jump_;    // per step of the odometry (FindOdometryJumps)
+  std::vector<double> jump_;    // per step of the odometry (FindJumps)
   std::vector<PairJob> jobs_;
   PoseGraph graph_;
   std::vector<int> edge_of_job_;
@@ -690,14 +694,20 @@ class Mapper {
 }  // namespace
 
 std::vector<double> FindOdometryJumps(const std::vector<Rigid3d>& world_from_camera,
-                                      double threshold_m) {
+                                      const std::vector<double>& timestamps, double threshold_m) {
   const int n = static_cast<int>(world_from_camera.size());
   std::vector<double> jump(std::max(0, n - 1), 0.0);
-  auto step = [&](int i) {
-    return world_from_camera[i + 1].translation - world_from_camera[i].translation;
+  // Steps compared as velocities where the timestamps increase (a dropped frame makes a step
+  // twice as long, not a jump), as steps per frame otherwise.
+  bool timed = static_cast<int>(timestamps.size()) == n;
+  for (int i = 0; timed && i + 1 < n; ++i) timed = timestamps[i + 1] > timestamps[i];
+  auto dt = [&](int i) { return timed ? timestamps[i + 1] - timestamps[i] : 1.0; };
+  auto velocity = [&](int i) -> Eigen::Vector3d {
+    return (world_from_camera[i + 1].translation - world_from_camera[i].translation) / dt(i);
   };
   std::vector<double> excess(jump.size(), 0.0);
-  for (int i = 1; i + 2 < n; ++i) excess[i] = (step(i) - 0.5 * (step(i - 1) + step(i + 1))).norm();
+  for (int i = 1; i + 2 < n; ++i)
+    excess[i] = (velocity(i) - 0.5 * (velocity(i - 1) + velocity(i + 1))).norm() * dt(i);
   for (int i = 1; i + 2 < n; ++i) {
     if (excess[i] > threshold_m && excess[i] >= excess[i - 1] && excess[i] >= excess[i + 1])
       jump[i] = excess[i];

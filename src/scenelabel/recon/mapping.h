@@ -80,11 +80,13 @@ struct MappingResult {
 };
 
 // Relocalisation jumps of device odometry: per step from frame i to i + 1, the jump's size in
-// metres, or 0. A step is a jump where it differs from the mean of the steps before and after it
-// by more than threshold_m and by more than its neighbours do (a jump makes those two differ by
-// half as much). Hand motion changes the step by about a millimetre a frame at most.
+// metres, or 0. A step is a jump where its velocity differs from the mean of the velocities
+// before and after it by more than threshold_m over the step's time, and by more than its
+// neighbours' do (a jump makes those two differ by half as much). Hand motion changes the step
+// by about a millimetre a frame at most. Without increasing timestamps (one per pose), every step
+// takes the same time.
 std::vector<double> FindOdometryJumps(const std::vector<Rigid3d>& world_from_camera,
-                                      double threshold_m);
+                                      const std::vector<double>& timestamps, double threshold_m);
 
 MappingResult EstimatePoses(const SceneFrames& frames, const MappingOptions& options);
 

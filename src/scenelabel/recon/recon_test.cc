@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -214,7 +215,9 @@ TEST(FindOdometryJumps, FindsEachJumpAtItsStepAndNothingInSmoothMotion) {
     if (i == 150) p += Eigen::Vector3d(-0.02, 0.005, 0.018);  // the step 149 -> 150
     poses.emplace_back(Eigen::Quaterniond::Identity(), p);
   }
-  const std::vector<double> jumps = FindOdometryJumps(poses, 0.005);
+  std::vector<double> timestamps;
+  for (int i = 0; i < 200; ++i) timestamps.push_back(i / 30.0);
+  const std::vector<double> jumps = FindOdometryJumps(poses, timestamps, 0.005);
   ASSERT_EQ(jumps.size(), 199u);
   for (int i = 0; i < 199; ++i) {
     if (i == 59) {
@@ -225,8 +228,25 @@ TEST(FindOdometryJumps, FindsEachJumpAtItsStepAndNothingInSmoothMotion) {
       EXPECT_EQ(jumps[i], 0.0) << "step " << i;
     }
   }
+  // Without timestamps the steps are taken as equally long: the same jumps.
+  const std::vector<double> untimed = FindOdometryJumps(poses, {}, 0.005);
+  ASSERT_EQ(untimed.size(), jumps.size());
+  for (size_t i = 0; i < jumps.size(); ++i) EXPECT_NEAR(untimed[i], jumps[i], 1e-9) << i;
+  // A dropped frame (100) makes the step from 99 to 101 twice as long, and its timestamp says so:
+  // no jump. Taken as one frame's step, it would be one.
+  std::vector<Rigid3d> dropped = poses;
+  std::vector<double> dropped_times = timestamps;
+  dropped.erase(dropped.begin() + 100);
+  dropped_times.erase(dropped_times.begin() + 100);
+  const std::vector<double> timed = FindOdometryJumps(dropped, dropped_times, 0.005);
+  EXPECT_EQ(timed[99], 0.0);
+  EXPECT_GT(timed[59], 0.0);
+  EXPECT_GT(timed[148], 0.0);
+  EXPECT_EQ(std::count_if(timed.begin(), timed.end(), [](double j) { return j > 0; }), 2);
+  EXPECT_GT(FindOdometryJumps(dropped, {}, 0.005)[99], 0.0);
   // Fewer than four poses have no step with neighbours on both sides.
-  EXPECT_EQ(FindOdometryJumps({poses[0], poses[1], poses[2]}, 0.005), std::vector<double>(2, 0.0));
+  EXPECT_EQ(FindOdometryJumps({poses[0], poses[1], poses[2]}, {}, 0.005),
+            std::vector<double>(2, 0.0));
 }
 
 TEST(IntegrateOptions, NestedFieldsArePrefixed) {
