@@ -56,11 +56,10 @@ void MappingOptions::Validate() const {
   if (!(loop_max_rotation_deg > 0 && loop_max_rotation_deg <= 180))
     throw OptionError("loop_max_rotation_deg", "degrees in (0, 180]");
   if (wide_loops_per_keyframe < 0) throw OptionError("wide_loops_per_keyframe", "an integer >= 0");
-  if (!(wide_loop_gate_m > 0 && std::isfinite(wide_loop_gate_m)))
-    throw OptionError("wide_loop_gate_m", "metres > 0");
   for (const auto& [name, value] : {std::pair{"max_rmse_m", max_rmse_m},
                                     {"registration_sigma_m", registration_sigma_m},
                                     {"refine_registration_sigma_m", refine_registration_sigma_m},
+                                    {"wide_loop_gate_m", wide_loop_gate_m},
                                     {"odometry_sigma_m", odometry_sigma_m},
                                     {"odometry_sigma_deg", odometry_sigma_deg},
                                     {"gravity_sigma_deg", gravity_sigma_deg}}) {
